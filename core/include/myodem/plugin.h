@@ -1,0 +1,163 @@
+// myodem SDK: the plugin interface.
+//
+// A plugin is a class deriving from Plugin plus a PluginDescriptor (XML
+// element name, one-line summary, phases, parameter table, factory). A shared
+// object registers its descriptors through one extern "C" entry point,
+// written with MYODEM_PLUGIN_LIBRARY (see the end of this file).
+//
+// One time step runs these phases, in this order (ARCHITECTURE.md section 4):
+//   1. begin_step   plugins   time-dependent controls (AlphaRamp)
+//   2. clear forces host
+//   3. contacts     host      Verlet candidate list, refreshed through ODE
+//   4. pre_force    plugins
+//   5. force        plugins   f += ... (BondSpring, ActiveFiberLaw, contact)
+//   6. post_force   plugins   constraints (IsometricHold)
+//   7. integrate    host
+//   8. end_of_step  plugins   sensors
+// Within a phase, plugins run in XML document order. The phase lists are
+// built once per Step; a plugin only takes part in the phases it declares.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "myodem/error.h"
+#include "myodem/model.h"
+#include "myodem/params.h"
+#include "myodem/version.h"
+
+namespace myodem {
+
+enum Phase : unsigned {
+  kBuild = 1u << 0,      // runs once, in a Step without duration
+  kBeginStep = 1u << 1,
+  kPreForce = 1u << 2,
+  kForce = 1u << 3,
+  kPostForce = 1u << 4,
+  kEndOfStep = 1u << 5,
+};
+using PhaseMask = unsigned;
+const char* phase_name(Phase phase);
+
+// Candidate contact pairs, maintained by the host (Verlet list with a skin,
+// refreshed through ODE only when an element has moved more than half the
+// skin since the last refresh). Bonded pairs are never candidates. A pair
+// (first[k], second[k]) has first < second.
+class ContactList {
+ public:
+  virtual ~ContactList() = default;
+  // Ask the host to maintain candidates with at least this skin (m). Call
+  // from init(); the largest requested skin wins.
+  virtual void require(double skin_m) = 0;
+  virtual std::span<const Index> first() const = 0;
+  virtual std::span<const Index> second() const = 0;
+  std::size_t size() const { return first().size(); }
+};
+
+// What the current time step looks like to a plugin.
+struct Context {
+  Model& model;
+  ContactList& contacts;
+  double time = 0.0;           // simulated time since the time loop began (s)
+  double dt = 0.0;             // time step (s)
+  std::uint64_t step = 0;      // steps done since the time loop began
+  std::string step_label;      // label of the current <Step>
+  double step_start = 0.0;     // time at which the current <Step> began (s)
+  double step_duration = 0.0;  // duration of the current <Step> (s)
+  std::filesystem::path run_dir;  // the run folder (sensors write here)
+  // Sets if the model is to stop after this step (a sensor's criterion met).
+  bool stop_requested = false;
+};
+
+// Static facts a plugin states before anything runs, so that the whole
+// experiment can be checked first: the sets, bond families and quantities
+// it will create. References to them (SetName, FamilyName, QuantityName
+// parameters) are checked against what earlier elements declared.
+class Declarations {
+ public:
+  virtual ~Declarations() = default;
+  virtual void creates_set(const std::string& name) = 0;
+  virtual void creates_family(const std::string& name) = 0;
+  virtual void publishes(const std::string& quantity) = 0;
+};
+
+class Plugin {
+ public:
+  virtual ~Plugin() = default;
+
+  // Called during validation, before anything runs. Must not touch a model.
+  virtual void declare(Declarations&) const {}
+
+  // kBuild: create elements, bonds, sets, fibers.
+  virtual void build(Context&) {}
+  // After the model is built and before this plugin's first time step:
+  // resolve set names to indices, precompute per-bond constants, publish
+  // quantities.
+  virtual void init(Context&) {}
+
+  virtual void begin_step(Context&) {}
+  virtual void pre_force(Context&) {}
+  virtual void force(Context&) {}
+  virtual void post_force(Context&) {}
+  virtual void end_of_step(Context&) {}
+  // At the end of the plugin's last time step (flush, close).
+  virtual void finish(Context&) {}
+
+  // Stable time step: add this plugin's stiffness (N/m) to each element it
+  // acts on, the sum over all springs attached to it (the host bounds the
+  // highest frequency by max_i 2*k_i/m_i, Gershgorin). Called after init().
+  virtual void add_stiffness(const Model&, std::span<double> /*k_per_element*/) const {}
+};
+
+struct PluginDescriptor {
+  std::string name;     // XML element name, e.g. "BondSpring"
+  std::string summary;  // one line for `myodem plugins`
+  std::string doc;      // a paragraph for `myodem describe`
+  PhaseMask phases = 0;
+  std::vector<ParamSpec> params;
+  std::function<std::unique_ptr<Plugin>(const Params&)> create;
+  std::string library;  // filled by the loader: the .so it came from
+};
+
+// Where a plugin library registers its plugins.
+class Registry {
+ public:
+  virtual ~Registry() = default;
+  virtual void add(PluginDescriptor descriptor) = 0;
+};
+
+}  // namespace myodem
+
+// ---------------------------------------------------------------------------
+// The one entry point of a plugin library. A plain C struct, so the loader
+// can check the ABI version before it calls any C++.
+extern "C" {
+struct myodem_plugin_entry_t {
+  int abi_version;        // MYODEM_SDK_ABI_VERSION the library was built with
+  const char* library;    // a name for messages
+  void (*register_plugins)(myodem::Registry*);
+};
+}
+
+#define MYODEM_PLUGIN_ENTRY_SYMBOL "myodem_plugin_entry"
+
+// Write, in exactly one source file of a plugin library:
+//   MYODEM_PLUGIN_LIBRARY(my_plugins) { registry.add(MyPlugin::descriptor()); }
+#define MYODEM_PLUGIN_LIBRARY(libname)                                        \
+  static void myodem_register_##libname(myodem::Registry& registry);          \
+  static void myodem_register_trampoline_##libname(myodem::Registry* r) {     \
+    myodem_register_##libname(*r);                                            \
+  }                                                                           \
+  extern "C" __attribute__((visibility("default")))                           \
+  const myodem_plugin_entry_t* myodem_plugin_entry() {                        \
+    static const myodem_plugin_entry_t entry = {                              \
+        MYODEM_SDK_ABI_VERSION, #libname,                                     \
+        &myodem_register_trampoline_##libname};                               \
+    return &entry;                                                            \
+  }                                                                           \
+  static void myodem_register_##libname(myodem::Registry& registry)
