@@ -1,0 +1,179 @@
+// The myodem command: parse argv (CLI11), call the host library.
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "experiment.h"
+#include "myodem/version.h"
+#include "registry.h"
+#include "run_output.h"
+#include "schema.h"
+#include "simulation.h"
+#include "sweep.h"
+
+namespace fs = std::filesystem;
+using namespace myodem;
+
+namespace {
+
+// exit codes
+constexpr int kOk = 0;
+constexpr int kRunFailed = 1;
+constexpr int kBadInput = 2;
+
+std::map<std::string, std::string> parse_sets(const std::vector<std::string>& sets) {
+  std::map<std::string, std::string> out;
+  for (const auto& s : sets) {
+    auto [name, value] = parse_assignment(s);
+    out[name] = value;
+  }
+  return out;
+}
+
+std::string joined_command_line(int argc, char** argv) {
+  std::string out;
+  for (int i = 0; i < argc; ++i) out += (i ? " " : "") + std::string(argv[i]);
+  return out;
+}
+
+fs::path self_executable(const char* argv0) {
+  std::error_code ec;
+  fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::absolute(argv0) : exe;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"myodem " MYODEM_VERSION_STRING
+               ": discrete element models of the active muscle-tendon complex.\n"
+               "Experiments are XML files (see xml_scenarios/); plugins are shared objects\n"
+               "found in the build's plugin folder, MYODEM_PLUGIN_PATH and <Experiment plugin_path=\"...\">."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(MYODEM_VERSION_STRING));
+
+  // run
+  auto* run = app.add_subcommand("run", "run one experiment");
+  std::string run_file;
+  std::vector<std::string> run_sets;
+  std::string run_out;
+  bool run_force = false, run_profile = false, run_quiet = false;
+  run->add_option("file", run_file, "experiment XML file")->required();
+  run->add_option("--set", run_sets, "name=value: override a <Param> (repeatable)");
+  run->add_option("--out", run_out, "run folder (default: a new folder in the experiment's out_dir)");
+  run->add_flag("--force", run_force, "replace --out if it exists");
+  run->add_flag("--profile", run_profile, "time every step's phases and print the table");
+  run->add_flag("--quiet", run_quiet, "no progress display");
+
+  // sweep
+  auto* sweep = app.add_subcommand("sweep", "run one experiment for many values of a parameter, in parallel");
+  std::string sweep_file, sweep_vary, sweep_out;
+  std::vector<std::string> sweep_sets;
+  int sweep_jobs = 0;
+  bool sweep_force = false, sweep_table_only = false;
+  sweep->add_option("file", sweep_file, "experiment XML file")->required();
+  sweep->add_option("--vary", sweep_vary, "name=from:to:step or name=v1,v2,...")->required();
+  sweep->add_option("--set", sweep_sets, "name=value for every point (repeatable)");
+  sweep->add_option("--out", sweep_out, "sweep folder (default: <out_dir>/<name>-sweep-<name>); resumed if it exists");
+  sweep->add_option("--jobs,-j", sweep_jobs, "points run at once (default: the number of cores)");
+  sweep->add_flag("--force", sweep_force, "discard the folder's earlier points and start again");
+  sweep->add_flag("--table-only", sweep_table_only, "only rebuild table.csv and the plots from the points there");
+
+  auto* plugins = app.add_subcommand("plugins", "list the plugins found, one line each");
+  auto* describe = app.add_subcommand("describe", "print a plugin's parameters (type, unit, default, doc)");
+  std::string describe_name;
+  describe->add_option("name", describe_name, "plugin name")->required();
+  auto* schema = app.add_subcommand("schema", "write the XSD of experiment files for all plugins found");
+  std::string schema_out;
+  schema->add_option("--out,-o", schema_out, "file (default: standard output)");
+
+  CLI11_PARSE(app, argc, argv);
+
+  PluginRegistry registry;
+  try {
+    registry.load_default();
+  } catch (const Error& e) {
+    std::fprintf(stderr, "myodem: %s\n", e.what());
+    return kBadInput;
+  }
+
+  try {
+    if (*plugins) {
+      std::size_t width = 4;
+      for (const auto& d : registry.all()) width = std::max(width, d.name.size());
+      auto sorted = registry.all();
+      std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
+      for (const auto& d : sorted)
+        std::printf("%-*s  %s\n", static_cast<int>(width), d.name.c_str(), d.summary.c_str());
+      if (sorted.empty()) std::printf("no plugins found (search path: build folder, installed folder, MYODEM_PLUGIN_PATH)\n");
+      return kOk;
+    }
+    if (*describe) {
+      const PluginDescriptor* d = registry.find(describe_name);
+      if (!d) {
+        std::fprintf(stderr, "myodem: no plugin '%s'%s; `myodem plugins` lists them\n", describe_name.c_str(),
+                     did_you_mean(describe_name, registry.names()).c_str());
+        return kBadInput;
+      }
+      std::fputs(describe_plugin(*d).c_str(), stdout);
+      return kOk;
+    }
+    if (*schema) {
+      const std::string xsd = experiment_schema(registry);
+      if (schema_out.empty()) std::fputs(xsd.c_str(), stdout);
+      else {
+        std::ofstream out(schema_out);
+        out << xsd;
+        if (!out) throw Error(schema_out + ": cannot write");
+        std::printf("wrote %s\n", schema_out.c_str());
+      }
+      return kOk;
+    }
+    if (*sweep) {
+      SweepOptions o;
+      o.experiment_file = sweep_file;
+      parse_vary(sweep_vary, o.variable, o.values);
+      o.overrides = parse_sets(sweep_sets);
+      if (o.overrides.count(o.variable)) throw Error("--set " + o.variable + " conflicts with --vary " + o.variable);
+      o.out = sweep_out;
+      o.jobs = sweep_jobs;
+      o.force = sweep_force;
+      o.self_executable = self_executable(argv[0]);
+      o.terminal = isatty(STDOUT_FILENO);
+      const SweepResult r = sweep_table_only ? tabulate_sweep(o, registry) : run_sweep(o, registry);
+      std::printf("points: %d, completed: %d, failed: %d\n", r.points, r.completed, r.points - r.completed);
+      std::printf("table: %s\n", r.table.string().c_str());
+      for (const auto& p : r.plots) std::printf("plot:  %s\n", p.string().c_str());
+      return r.completed == r.points ? kOk : kRunFailed;
+    }
+    // run
+    auto experiment = load_experiment(run_file, parse_sets(run_sets), registry);
+    const fs::path dir = create_run_dir(experiment->out_dir, experiment->name, run_out, run_force);
+    RunOptions options;
+    options.run_dir = dir;
+    options.terminal = isatty(STDOUT_FILENO);
+    options.progress = run_quiet ? nullptr : stdout;
+    options.profile = run_profile;
+    options.command_line = joined_command_line(argc, argv);
+    options.overrides = parse_sets(run_sets);
+    std::printf("run folder: %s\n", dir.string().c_str());
+    Simulation simulation(*experiment, options);
+    const RunRecord& record = simulation.run();
+    if (run_profile) std::fputs(simulation.profile_table().c_str(), stdout);
+    if (record.status != "completed") {
+      std::fprintf(stderr, "myodem: run failed: %s\nwhat was written so far is kept in %s (see run.json)\n",
+                   record.message.c_str(), dir.string().c_str());
+      return kRunFailed;
+    }
+    std::printf("completed in %.3g s; results in %s\n", record.wall_seconds, dir.string().c_str());
+    return kOk;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "myodem: %s\n", e.what());
+    return kBadInput;
+  }
+}

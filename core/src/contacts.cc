@@ -1,0 +1,195 @@
+// ODE nested-space contact detection with a Verlet skin.
+#include "contacts.h"
+
+#include <ode/ode.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "ode_bridge.h"
+
+namespace myodem {
+
+namespace {
+std::uint64_t pair_key(Index a, Index b) {
+  if (a > b) std::swap(a, b);
+  return (static_cast<std::uint64_t>(a) << 32) | b;
+}
+
+Index geom_index(dGeomID g) {
+  return static_cast<Index>(reinterpret_cast<std::uintptr_t>(dGeomGetData(g)));
+}
+
+void near_pair(void* data, dGeomID a, dGeomID b) { static_cast<OdeContacts*>(data)->on_pair(a, b); }
+void near_block(void* data, dGeomID a, dGeomID b) { static_cast<OdeContacts*>(data)->on_block_pair(a, b); }
+
+bool boxes_overlap(const dReal* a, const dReal* b) {
+  return a[0] <= b[1] && b[0] <= a[1] && a[2] <= b[3] && b[2] <= a[3] && a[4] <= b[5] && b[4] <= a[5];
+}
+}  // namespace
+
+OdeContacts::OdeContacts(std::size_t block_size) : block_size_(std::max<std::size_t>(block_size, 1)) {
+  ensure_ode_initialised();
+}
+
+OdeContacts::~OdeContacts() { destroy(); }
+
+void OdeContacts::destroy() {
+  if (top_) dSpaceDestroy(top_);  // cleanup mode destroys blocks and geoms
+  top_ = nullptr;
+  blocks_.clear();
+  geoms_.clear();
+  block_geoms_.clear();
+}
+
+void OdeContacts::require(double skin_m) {
+  if (skin_m > skin_) skin_ = skin_m;
+}
+
+void OdeContacts::build(const Model& model) {
+  destroy();
+  model_ = &model;
+  const State& s = model.state();
+  const std::size_t n = s.size();
+  // bonded pairs are never contact candidates
+  bonded_.clear();
+  for (const auto& name : model.bond_family_names()) {
+    const BondFamily& f = model.find_bond_family(name);
+    for (std::size_t b = 0; b < f.size(); ++b) bonded_.insert(pair_key(f.first[b], f.second[b]));
+  }
+  // blocks: a grid of cells over the bounding box, about block_size
+  // elements a cell on average
+  double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double p[3] = {s.px[i], s.py[i], s.pz[i]};
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[k]);
+      hi[k] = std::max(hi[k], p[k]);
+    }
+  }
+  double max_radius = 0.0;
+  for (std::size_t i = 0; i < n; ++i) max_radius = std::max(max_radius, s.radius[i]);
+  const double wanted_blocks = std::max(1.0, static_cast<double>(n) / static_cast<double>(block_size_));
+  double extent[3];
+  double volume = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    extent[k] = std::max(hi[k] - lo[k], 2.0 * max_radius);
+    volume *= extent[k];
+  }
+  const double cell = std::cbrt(volume / wanted_blocks);
+  int cells[3];
+  for (int k = 0; k < 3; ++k) cells[k] = std::max(1, static_cast<int>(std::ceil(extent[k] / cell)));
+  top_ = dHashSpaceCreate(nullptr);
+  dSpaceSetCleanup(top_, 1);
+  // hash levels from the block size (2^level cells)
+  const int level = static_cast<int>(std::ceil(std::log2(std::max(cell, 1e-12))));
+  dHashSpaceSetLevels(top_, level - 1, level + 2);
+  std::vector<int> block_of_cell(static_cast<std::size_t>(cells[0]) * cells[1] * cells[2], -1);
+  geoms_.assign(n, nullptr);
+  for (std::size_t i = 0; i < n; ++i) {
+    int c[3];
+    const double p[3] = {s.px[i], s.py[i], s.pz[i]};
+    for (int k = 0; k < 3; ++k)
+      c[k] = std::clamp(static_cast<int>((p[k] - lo[k]) / extent[k] * cells[k]), 0, cells[k] - 1);
+    const std::size_t id = (static_cast<std::size_t>(c[2]) * cells[1] + c[1]) * cells[0] + c[0];
+    if (block_of_cell[id] < 0) {
+      dSpaceID block = dSimpleSpaceCreate(top_);
+      dSpaceSetCleanup(block, 1);
+      block_of_cell[id] = static_cast<int>(blocks_.size());
+      blocks_.push_back(block);
+      block_geoms_.emplace_back();
+    }
+    dGeomID g = dCreateSphere(blocks_[block_of_cell[id]], s.radius[i] + 0.5 * skin_);
+    dGeomSetData(g, reinterpret_cast<void*>(static_cast<std::uintptr_t>(i)));
+    geoms_[i] = g;
+    block_geoms_[block_of_cell[id]].push_back(g);
+  }
+}
+
+void OdeContacts::on_pair(dxGeom* a, dxGeom* b) {
+  const Index i = geom_index(a), j = geom_index(b);
+  const State& s = model_->state();
+  const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+  const double reach = s.radius[i] + s.radius[j] + skin_;
+  if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
+  if (bonded_.count(pair_key(i, j))) return;
+  scratch_.emplace_back(std::min(i, j), std::max(i, j));
+}
+
+void OdeContacts::on_block_pair(dxGeom* a, dxGeom* b) {
+  // two blocks whose boxes overlap: keep the geoms of each that reach into
+  // the other's box, then let ODE test the survivors against the other block
+  dSpaceID sa = reinterpret_cast<dSpaceID>(a), sb = reinterpret_cast<dSpaceID>(b);
+  dReal box_a[6], box_b[6];
+  dGeomGetAABB(a, box_a);
+  dGeomGetAABB(b, box_b);
+  const int na = dSpaceGetNumGeoms(sa), nb = dSpaceGetNumGeoms(sb);
+  // iterate over the smaller side, test against the other block
+  dSpaceID small = na <= nb ? sa : sb;
+  dSpaceID other = na <= nb ? sb : sa;
+  const dReal* other_box = na <= nb ? box_b : box_a;
+  const int count = dSpaceGetNumGeoms(small);
+  for (int k = 0; k < count; ++k) {
+    dGeomID g = dSpaceGetGeom(small, k);
+    dReal box[6];
+    dGeomGetAABB(g, box);
+    if (!boxes_overlap(box, other_box)) continue;
+    ++collide_calls_;
+    dSpaceCollide2(g, reinterpret_cast<dGeomID>(other), this, &near_pair);
+  }
+}
+
+void OdeContacts::refresh(const Model& model) {
+  if (!enabled()) return;
+  if (!top_ || model_ != &model || geoms_.size() != model.element_count()) build(model);
+  const State& s = model.state();
+  // push positions into ODE only now, just before a detection
+  for (std::size_t i = 0; i < geoms_.size(); ++i) dGeomSetPosition(geoms_[i], s.px[i], s.py[i], s.pz[i]);
+  scratch_.clear();
+  ++collide_calls_;
+  dSpaceCollide(top_, this, &near_block);
+  for (dSpaceID block : blocks_) {
+    ++collide_calls_;
+    dSpaceCollide(block, this, &near_pair);
+  }
+  std::sort(scratch_.begin(), scratch_.end());
+  scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
+  first_.resize(scratch_.size());
+  second_.resize(scratch_.size());
+  for (std::size_t k = 0; k < scratch_.size(); ++k) {
+    first_[k] = scratch_[k].first;
+    second_[k] = scratch_[k].second;
+  }
+  ref_x_ = s.px;
+  ref_y_ = s.py;
+  ref_z_ = s.pz;
+  ++refreshes_;
+}
+
+void OdeContacts::update(const Model& model) {
+  if (!enabled()) return;
+  if (!top_ || ref_x_.size() != model.element_count()) {
+    refresh(model);
+    return;
+  }
+  const State& s = model.state();
+  const double limit = 0.25 * skin_ * skin_;  // (skin/2)^2
+  const std::size_t n = s.size();
+  const double* px = s.px.data();
+  const double* py = s.py.data();
+  const double* pz = s.pz.data();
+  double worst = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
+    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+  }
+  if (worst > limit) refresh(model);
+}
+
+std::size_t OdeContacts::memory_bytes() const {
+  // geoms (ODE sphere ~ 200 B), our arrays, the bonded-pair set
+  return geoms_.size() * 200 + blocks_.size() * 300 + ref_x_.size() * 3 * sizeof(double) +
+         (first_.capacity() + second_.capacity()) * sizeof(Index) + bonded_.size() * 32;
+}
+
+}  // namespace myodem

@@ -1,0 +1,75 @@
+// Contact candidates through ODE: nested spaces and a Verlet list.
+//
+// Each element is an ODE sphere geom inflated by half the skin. Geoms are
+// grouped in blocks of about `block_size` spatially close elements; each
+// block is a dSimpleSpace inside one top-level dHashSpace. One flat hash
+// space would allocate an n x n bit matrix on every dSpaceCollide
+// (ARCHITECTURE.md section 3); with blocks, the top-level space holds only
+// n/block_size geoms. For a pair of overlapping blocks only the geoms whose
+// box overlaps the other block's box are passed to dSpaceCollide2.
+//
+// The candidate list holds every unbonded pair closer than r_i + r_j + skin.
+// It stays valid (every touching pair is in it) until an element has moved
+// more than skin/2 since the refresh; only then is ODE called again.
+#pragma once
+
+#include <cstdint>
+#include <unordered_set>
+#include <vector>
+
+#include "myodem/plugin.h"
+
+struct dxSpace;
+struct dxGeom;
+
+namespace myodem {
+
+class OdeContacts : public ContactList {
+ public:
+  explicit OdeContacts(std::size_t block_size = 32);
+  ~OdeContacts() override;
+  OdeContacts(const OdeContacts&) = delete;
+  OdeContacts& operator=(const OdeContacts&) = delete;
+
+  // ContactList
+  void require(double skin_m) override;
+  std::span<const Index> first() const override { return first_; }
+  std::span<const Index> second() const override { return second_; }
+
+  bool enabled() const { return skin_ > 0.0; }
+  double skin() const { return skin_; }
+
+  // Refreshes the candidates if needed (first call: builds the spaces).
+  void update(const Model& model);
+  // Forces a refresh now.
+  void refresh(const Model& model);
+
+  std::uint64_t collide_calls() const { return collide_calls_; }  // dSpaceCollide + dSpaceCollide2
+  std::uint64_t refreshes() const { return refreshes_; }
+  std::size_t memory_bytes() const;
+
+  // for the callbacks
+  void on_pair(dxGeom* a, dxGeom* b);
+  void on_block_pair(dxGeom* a, dxGeom* b);
+
+ private:
+  void build(const Model& model);
+  void destroy();
+
+  std::size_t block_size_;
+  double skin_ = 0.0;
+  const Model* model_ = nullptr;
+  dxSpace* top_ = nullptr;
+  std::vector<dxSpace*> blocks_;
+  std::vector<dxGeom*> geoms_;
+  std::vector<std::vector<dxGeom*>> block_geoms_;
+  std::unordered_set<std::uint64_t> bonded_;
+  std::vector<double> ref_x_, ref_y_, ref_z_;  // positions at the last refresh
+  std::vector<Index> first_, second_;
+  std::vector<std::pair<Index, Index>> scratch_;
+  std::vector<dxGeom*> survivors_;
+  std::uint64_t collide_calls_ = 0;
+  std::uint64_t refreshes_ = 0;
+};
+
+}  // namespace myodem

@@ -1,0 +1,662 @@
+// Experiment reader: libxml2 (no network, no entities), substitution,
+// validation against the plugin tables.
+#include "experiment.h"
+
+#include <libxml/parser.h>
+#include <libxml/tree.h>
+#include <libxml/xmlerror.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <sstream>
+
+#include "expression.h"
+
+namespace myodem {
+
+namespace fs = std::filesystem;
+
+const ParamDecl* Experiment::param(const std::string& name) const {
+  for (const auto& p : params)
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+std::map<std::string, double> Experiment::numeric_params() const {
+  std::map<std::string, double> values;
+  for (const auto& p : params) {
+    try {
+      values[p.name] = evaluate_number(p.value);
+    } catch (const Error&) {
+      // a text parameter: not usable in expressions
+    }
+  }
+  return values;
+}
+
+std::pair<std::string, std::string> parse_assignment(const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw Error("expected name=value, got '" + text + "'");
+  return {text.substr(0, eq), text.substr(eq + 1)};
+}
+
+const std::vector<HostElement>& host_elements() {
+  static const std::vector<HostElement> elements = [] {
+    std::vector<HostElement> e;
+    e.push_back({"Experiment",
+                 "The root: an experiment is a sequence of Steps; plugins written "
+                 "directly under it are active from where they appear to the end.",
+                 {string_param("format", "1", "file format version (1)"),
+                  string_param("name", "", "experiment name (default: the file name)"),
+                  path_param("out_dir", "runs", "folder that receives the run folders"),
+                  string_param("time_step", "auto", "time step in s, or 'auto' (stiffest springs, lightest elements)"),
+                  real_param("safety_factor", "0.5", "1", "auto time step = safety_factor * 2/omega_max"),
+                  real_param("damping", "0", "1/s", "global viscous damping: dv/dt += -damping*v"),
+                  int_param("check_every", "100", "steps between NaN and runaway checks"),
+                  string_param("plugin_path", "", "extra plugin folders or files, ':'-separated, relative to this file")}});
+    e.push_back({"Param", "A named value, used as ${name} in any attribute; --set name=value overrides it.",
+                 {string_param("name", "", "parameter name"),
+                  string_param("value", "", "default value (text; ${} of earlier Params allowed)"),
+                  string_param("unit", "", "unit, for the docs"),
+                  string_param("doc", "", "one line of documentation")}});
+    e.push_back({"Step", "A stage of the experiment. Without duration: a build step (builders run once). With a duration: a time loop.",
+                 {string_param("label", "", "step name, used in outputs"),
+                  string_param("duration", "", "simulated duration in s (empty: a build step)"),
+                  string_param("time_step", "", "overrides the Experiment's time_step"),
+                  string_param("safety_factor", "", "overrides the Experiment's safety_factor"),
+                  string_param("damping", "", "overrides the Experiment's damping (1/s)")}});
+    e.push_back({"SweepTable", "How `myodem sweep` tabulates its points: one Column each.", {}});
+    e.push_back({"Column", "A column of the sweep table: a quantity at the end of a step, or an expression of earlier columns.",
+                 {string_param("name", "", "column name"),
+                  string_param("unit", "", "unit"),
+                  string_param("quantity", "", "quantity name (with step)"),
+                  string_param("step", "", "label of the step whose final value is taken"),
+                  string_param("expression", "", "muparser expression of earlier columns and numeric Params")}});
+    e.push_back({"SweepPlot", "A PNG plot of sweep table columns against the swept parameter.",
+                 {path_param("file", "", "PNG file name in the sweep folder"),
+                  string_param("columns", "", "comma-separated column names"),
+                  string_param("title", "", "plot title"),
+                  string_param("x_label", "", "x axis label (default: the swept parameter)"),
+                  string_param("y_label", "", "y axis label"),
+                  string_param("reference", "", "muparser expression of the swept parameter, drawn as a line"),
+                  string_param("reference_label", "reference", "legend of the reference line")}});
+    for (auto& el : e)
+      for (auto& a : el.attributes)
+        if (a.name == "name" || a.name == "label" || (el.name == "Param" && a.name == "value") ||
+            (el.name == "Column" && a.name == "name") || (el.name == "SweepPlot" && (a.name == "file" || a.name == "columns")))
+          a.required = el.name != "Experiment";
+    return e;
+  }();
+  return elements;
+}
+
+namespace {
+
+const HostElement* find_host_element(const std::string& name) {
+  for (const auto& e : host_elements())
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
+std::string node_name(xmlNode* node) { return reinterpret_cast<const char*>(node->name); }
+
+std::vector<std::pair<std::string, xmlAttr*>> attributes_of(xmlNode* node) {
+  std::vector<std::pair<std::string, xmlAttr*>> out;
+  for (xmlAttr* a = node->properties; a; a = a->next)
+    out.emplace_back(reinterpret_cast<const char*>(a->name), a);
+  return out;
+}
+
+std::string attribute_text(xmlNode* node, xmlAttr* attr) {
+  xmlChar* value = xmlNodeListGetString(node->doc, attr->children, 1);
+  std::string text = value ? reinterpret_cast<const char*>(value) : "";
+  xmlFree(value);
+  return text;
+}
+
+void set_attribute_text(xmlNode* node, const std::string& name, const std::string& value) {
+  xmlSetProp(node, reinterpret_cast<const xmlChar*>(name.c_str()),
+             reinterpret_cast<const xmlChar*>(value.c_str()));
+}
+
+struct Reader {
+  std::string file;  // as given, for messages
+  PluginRegistry& registry;
+  std::vector<ParamDecl> params;
+
+  [[noreturn]] void fail(int line, const std::string& element, const std::string& attribute,
+                         const std::string& message) const {
+    throw InputError(file, line, element, attribute, message);
+  }
+
+  std::vector<std::string> param_names() const {
+    std::vector<std::string> names;
+    for (const auto& p : params) names.push_back(p.name);
+    return names;
+  }
+
+  // ${name} -> value of the Param
+  std::string substitute(const std::string& text, int line, const std::string& element,
+                         const std::string& attribute,
+                         const std::vector<ParamDecl>& known) const {
+    std::string out;
+    std::size_t pos = 0;
+    while (true) {
+      const auto open = text.find("${", pos);
+      if (open == std::string::npos) {
+        out += text.substr(pos);
+        break;
+      }
+      const auto close = text.find('}', open);
+      if (close == std::string::npos) fail(line, element, attribute, "unterminated '${' in '" + text + "'");
+      out += text.substr(pos, open - pos);
+      const std::string name = text.substr(open + 2, close - open - 2);
+      const ParamDecl* decl = nullptr;
+      for (const auto& p : known)
+        if (p.name == name) decl = &p;
+      if (!decl) {
+        std::vector<std::string> names;
+        for (const auto& p : known) names.push_back(p.name);
+        fail(line, element, attribute,
+             "unknown parameter '${" + name + "}'" + did_you_mean(name, names) +
+                 (names.empty() ? "; declare it with <Param name=\"" + name + "\" value=\"...\"/>" : ""));
+      }
+      out += decl->value;
+      pos = close + 1;
+    }
+    return out;
+  }
+
+  ParamValue parse_value(const ParamSpec& spec, const std::string& text, int line,
+                         const std::string& element, bool given) const {
+    ParamValue v;
+    v.text = text;
+    v.given = given;
+    v.line = line;
+    auto number = [&]() {
+      try {
+        return evaluate_number(text);
+      } catch (const Error& e) {
+        fail(line, element, spec.name, e.what());
+      }
+    };
+    switch (spec.type) {
+      case ParamType::Real:
+        v.real = number();
+        v.is_number = true;
+        break;
+      case ParamType::Integer: {
+        const double x = number();
+        if (x != std::floor(x) || std::fabs(x) > 9e15)
+          fail(line, element, spec.name, "expected a whole number, got '" + text + "'");
+        v.real = x;
+        v.integer = static_cast<long long>(x);
+        v.is_number = true;
+        break;
+      }
+      case ParamType::Bool: {
+        std::string t = text;
+        std::transform(t.begin(), t.end(), t.begin(), ::tolower);
+        if (t == "true" || t == "1" || t == "yes") v.integer = 1;
+        else if (t == "false" || t == "0" || t == "no") v.integer = 0;
+        else fail(line, element, spec.name, "expected true or false, got '" + text + "'");
+        v.real = static_cast<double>(v.integer);
+        break;
+      }
+      case ParamType::Choice:
+        if (std::find(spec.choices.begin(), spec.choices.end(), text) == spec.choices.end()) {
+          std::string list;
+          for (const auto& c : spec.choices) list += (list.empty() ? "" : ", ") + c;
+          fail(line, element, spec.name, "'" + text + "' is not one of: " + list + did_you_mean(text, spec.choices));
+        }
+        break;
+      case ParamType::QuantityName:
+        if (spec.number_allowed) {
+          try {
+            v.real = evaluate_number(text);
+            v.is_number = true;
+            break;
+          } catch (const Error&) {
+          }
+        }
+        [[fallthrough]];
+      case ParamType::SetName:
+      case ParamType::FamilyName:
+        if (text.empty()) fail(line, element, spec.name, "must not be empty");
+        break;
+      case ParamType::String:
+      case ParamType::QuantityList:
+      case ParamType::Path:
+        break;
+    }
+    return v;
+  }
+
+  // Checks the attributes of `node` against `table`; substitutes ${} in
+  // place (so the document as run shows the values used).
+  std::map<std::string, ParamValue> read_attributes(xmlNode* node, const std::vector<ParamSpec>& table,
+                                                    const std::vector<ParamDecl>& known) {
+    const std::string element = node_name(node);
+    const int line = xmlGetLineNo(node);
+    std::vector<std::string> valid;
+    for (const auto& s : table) valid.push_back(s.name);
+    std::map<std::string, std::string> given;
+    for (auto& [name, attr] : attributes_of(node)) {
+      const ParamSpec* spec = nullptr;
+      for (const auto& s : table)
+        if (s.name == name) spec = &s;
+      if (!spec) {
+        std::string list;
+        for (const auto& s : valid) list += (list.empty() ? "" : ", ") + s;
+        fail(line, element, name,
+             "unknown attribute" + did_you_mean(name, valid) +
+                 (valid.empty() ? "; this element takes no attributes" : "; valid: " + list));
+      }
+      const std::string raw = attribute_text(node, attr);
+      const std::string value = substitute(raw, line, element, name, known);
+      if (value != raw) set_attribute_text(node, name, value);
+      given[name] = value;
+    }
+    std::map<std::string, ParamValue> values;
+    for (const auto& spec : table) {
+      auto it = given.find(spec.name);
+      if (it == given.end()) {
+        if (spec.required) fail(line, element, spec.name, "missing required attribute (" + spec.doc + ")");
+        values[spec.name] = parse_value(spec, spec.default_value, line, element, false);
+      } else {
+        values[spec.name] = parse_value(spec, it->second, line, element, true);
+      }
+    }
+    return values;
+  }
+
+  std::vector<std::string> element_names() const {
+    std::vector<std::string> names = registry.names();
+    for (const auto& e : host_elements()) names.push_back(e.name);
+    return names;
+  }
+
+  [[noreturn]] void unknown_element(xmlNode* node, const std::string& where) const {
+    const std::string name = node_name(node);
+    fail(xmlGetLineNo(node), name, "",
+         "unknown element " + where + did_you_mean(name, element_names()) +
+             "; `myodem plugins` lists the plugins found");
+  }
+};
+
+// A declaration of a set, family or quantity, with the order of the element
+// that made it, so that a reference to something made later is reported as
+// an ordering error.
+struct Declared {
+  std::string kind;
+  std::string name;
+  std::size_t order;
+  int line;
+  std::string element;
+};
+
+struct DeclCollector : Declarations {
+  std::vector<Declared>& out;
+  std::size_t order;
+  int line;
+  std::string element;
+  DeclCollector(std::vector<Declared>& o, std::size_t ord, int l, std::string el)
+      : out(o), order(ord), line(l), element(std::move(el)) {}
+  void creates_set(const std::string& name) override { out.push_back({"set", name, order, line, element}); }
+  void creates_family(const std::string& name) override { out.push_back({"family", name, order, line, element}); }
+  void publishes(const std::string& name) override { out.push_back({"quantity", name, order, line, element}); }
+};
+
+void capture_xml_error(void* user, const xmlError* error) {
+  auto* first = static_cast<std::pair<int, std::string>*>(user);
+  if (first->second.empty() && error) {
+    first->first = error->line;
+    std::string msg = error->message ? error->message : "XML error";
+    while (!msg.empty() && (msg.back() == '\n' || msg.back() == ' ')) msg.pop_back();
+    first->second = msg;
+  }
+}
+
+struct XmlDoc {
+  xmlDocPtr doc = nullptr;
+  ~XmlDoc() {
+    if (doc) xmlFreeDoc(doc);
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Experiment> load_experiment(const fs::path& file,
+                                            const std::map<std::string, std::string>& overrides,
+                                            PluginRegistry& registry) {
+  Reader reader{file.string(), registry, {}};
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) throw Error(file.string() + ": no such experiment file");
+
+  // parse: no network, no entity substitution, no DTD loading
+  std::pair<int, std::string> first_error{0, ""};
+  xmlSetStructuredErrorFunc(&first_error, reinterpret_cast<xmlStructuredErrorFunc>(capture_xml_error));
+  XmlDoc xml;
+  xml.doc = xmlReadFile(file.c_str(), nullptr, XML_PARSE_NONET | XML_PARSE_NOBLANKS);
+  xmlSetStructuredErrorFunc(nullptr, nullptr);
+  if (!xml.doc || !first_error.second.empty())
+    reader.fail(first_error.first, "", "", "not well-formed XML: " +
+                (first_error.second.empty() ? std::string("cannot parse") : first_error.second));
+  if (xml.doc->intSubset || xml.doc->extSubset)
+    reader.fail(1, "", "", "a DOCTYPE is not allowed in an experiment file (no DTDs, no entities)");
+  xmlNode* root = xmlDocGetRootElement(xml.doc);
+  if (!root || node_name(root) != "Experiment")
+    reader.fail(root ? xmlGetLineNo(root) : 1, root ? node_name(root) : "", "",
+                "the root element must be <Experiment>");
+
+  auto experiment = std::make_unique<Experiment>();
+  experiment->file = file;
+
+  // 1. parameters first (they may be used anywhere), in document order
+  std::vector<xmlNode*> children;
+  for (xmlNode* n = root->children; n; n = n->next) {
+    if (n->type == XML_ENTITY_REF_NODE)
+      reader.fail(xmlGetLineNo(n), node_name(root), "", "entity references are not allowed");
+    if (n->type == XML_ELEMENT_NODE) children.push_back(n);
+    else if (n->type == XML_TEXT_NODE && !xmlIsBlankNode(n))
+      reader.fail(xmlGetLineNo(n), "Experiment", "", "unexpected text between elements");
+  }
+  const HostElement* param_el = find_host_element("Param");
+  for (xmlNode* n : children) {
+    if (node_name(n) != "Param") continue;
+    auto values = reader.read_attributes(n, param_el->attributes, reader.params);
+    ParamDecl decl{values["name"].text, values["value"].text, values["unit"].text, values["doc"].text,
+                   static_cast<int>(xmlGetLineNo(n)), false};
+    if (experiment->param(decl.name) || std::any_of(reader.params.begin(), reader.params.end(),
+                                                    [&](const ParamDecl& p) { return p.name == decl.name; }))
+      reader.fail(decl.line, "Param", "name", "parameter '" + decl.name + "' is declared twice");
+    auto it = overrides.find(decl.name);
+    if (it != overrides.end()) {
+      decl.value = it->second;
+      decl.overridden = true;
+      set_attribute_text(n, "value", decl.value);
+    }
+    reader.params.push_back(decl);
+  }
+  for (const auto& [name, value] : overrides) {
+    if (std::none_of(reader.params.begin(), reader.params.end(), [&](const ParamDecl& p) { return p.name == name; })) {
+      const auto names = reader.param_names();
+      std::string list;
+      for (const auto& p : names) list += (list.empty() ? "" : ", ") + p;
+      throw Error(file.string() + ": --set " + name + "=" + value + ": the experiment declares no parameter '" +
+                  name + "'" + did_you_mean(name, names) + (list.empty() ? "" : "; declared: " + list));
+    }
+  }
+  experiment->params = reader.params;
+
+  // 2. the root's own attributes
+  const HostElement* exp_el = find_host_element("Experiment");
+  auto root_values = reader.read_attributes(root, exp_el->attributes, reader.params);
+  const int root_line = xmlGetLineNo(root);
+  if (root_values["format"].text != "1")
+    reader.fail(root_line, "Experiment", "format", "unsupported format '" + root_values["format"].text +
+                                                        "' (this myodem reads format 1)");
+  experiment->name = root_values["name"].text.empty() ? file.stem().string() : root_values["name"].text;
+  experiment->out_dir = root_values["out_dir"].text;
+  experiment->check_every = static_cast<int>(root_values["check_every"].integer);
+  if (experiment->check_every < 1) reader.fail(root_line, "Experiment", "check_every", "must be >= 1");
+  const std::string default_time_step = root_values["time_step"].text;
+  const double default_safety = root_values["safety_factor"].real;
+  const double default_damping = root_values["damping"].real;
+
+  // plugin folders given in the file, relative to it
+  if (!root_values["plugin_path"].text.empty()) {
+    std::stringstream in(root_values["plugin_path"].text);
+    std::string item;
+    while (std::getline(in, item, ':')) {
+      if (item.empty()) continue;
+      fs::path p = item;
+      if (p.is_relative()) p = file.parent_path() / p;
+      try {
+        if (fs::is_regular_file(p, ec)) registry.load_library(p);
+        else registry.load_folder(p, true);
+      } catch (const Error& e) {
+        reader.fail(root_line, "Experiment", "plugin_path", e.what());
+      }
+    }
+  }
+
+  // 3. steps and plugins, in document order
+  std::vector<Declared> declared;
+  for (const char* builtin : {"time", "step", "kinetic_energy", "elastic_energy", "quasi_static"})
+    declared.push_back({"quantity", builtin, 0, 0, "host"});
+  struct Ref {
+    std::string kind, name, param;
+    std::size_t order;
+    int line;
+    std::string element;
+  };
+  std::vector<Ref> refs;
+  std::size_t order = 1;
+
+  auto add_plugin = [&](xmlNode* n, int step_index) {
+    const std::string name = node_name(n);
+    const PluginDescriptor* descriptor = registry.find(name);
+    if (!descriptor) reader.unknown_element(n, step_index < 0 ? "in <Experiment>" : "in <Step>");
+    const int line = xmlGetLineNo(n);
+    auto values = reader.read_attributes(n, descriptor->params, reader.params);
+    auto instance = std::make_unique<PluginInstance>();
+    instance->descriptor = descriptor;
+    instance->params = Params(name, values);
+    instance->line = line;
+    instance->step = step_index;
+    try {
+      instance->plugin = descriptor->create(instance->params);
+    } catch (const ParamError& e) {
+      reader.fail(line, name, e.param(), e.what());
+    } catch (const Error& e) {
+      reader.fail(line, name, "", e.what());
+    }
+    if (!instance->plugin) reader.fail(line, name, "", "the plugin's factory returned nothing");
+    DeclCollector collector(declared, order, line, name);
+    instance->plugin->declare(collector);
+    for (const auto& spec : descriptor->params) {
+      const ParamValue& v = values[spec.name];
+      switch (spec.type) {
+        case ParamType::SetName:
+          if (v.text != "*") refs.push_back({"set", v.text, spec.name, order, line, name});
+          break;
+        case ParamType::FamilyName:
+          refs.push_back({"family", v.text, spec.name, order, line, name});
+          break;
+        case ParamType::QuantityName:
+          if (!v.is_number) refs.push_back({"quantity", v.text, spec.name, order, line, name});
+          break;
+        case ParamType::QuantityList:
+          for (const auto& q : instance->params.list(spec.name))
+            refs.push_back({"quantity", q, spec.name, order, line, name});
+          break;
+        default:
+          break;
+      }
+    }
+    ++order;
+    experiment->instances.push_back(std::move(instance));
+    return experiment->instances.size() - 1;
+  };
+
+  const HostElement* step_el = find_host_element("Step");
+  std::set<std::string> labels;
+  std::vector<std::size_t> global_plugins;  // experiment-level, so far
+  bool built = false;
+  for (xmlNode* n : children) {
+    const std::string name = node_name(n);
+    const int line = xmlGetLineNo(n);
+    if (name == "Param") continue;
+    if (name == "SweepTable") {
+      const HostElement* col_el = find_host_element("Column");
+      reader.read_attributes(n, find_host_element("SweepTable")->attributes, reader.params);
+      for (xmlNode* c = n->children; c; c = c->next) {
+        if (c->type != XML_ELEMENT_NODE) continue;
+        if (node_name(c) != "Column") reader.fail(xmlGetLineNo(c), node_name(c), "", "only <Column> is allowed in <SweepTable>");
+        auto v = reader.read_attributes(c, col_el->attributes, reader.params);
+        TableColumn col{v["name"].text, v["unit"].text, v["quantity"].text, v["step"].text, v["expression"].text,
+                        static_cast<int>(xmlGetLineNo(c))};
+        if (col.quantity.empty() == col.expression.empty())
+          reader.fail(col.line, "Column", "quantity", "give either quantity (with step) or expression");
+        if (!col.quantity.empty() && col.step.empty())
+          reader.fail(col.line, "Column", "step", "a quantity column needs the label of the step it is read at");
+        experiment->table.push_back(col);
+      }
+      continue;
+    }
+    if (name == "SweepPlot") {
+      auto v = reader.read_attributes(n, find_host_element("SweepPlot")->attributes, reader.params);
+      PlotSpec plot{v["file"].text, v["title"].text, v["x_label"].text, v["y_label"].text,
+                    {}, v["reference"].text, v["reference_label"].text, line};
+      plot.columns = Params("SweepPlot", v).list("columns");
+      experiment->plots.push_back(plot);
+      continue;
+    }
+    if (name == "Step") {
+      auto v = reader.read_attributes(n, step_el->attributes, reader.params);
+      StepSpec step;
+      step.label = v["label"].text;
+      step.line = line;
+      if (!labels.insert(step.label).second) reader.fail(line, "Step", "label", "label '" + step.label + "' is used twice");
+      const std::string duration = v["duration"].text;
+      step.timed = !duration.empty();
+      auto number_of = [&](const std::string& attr, const std::string& text) {
+        try {
+          return evaluate_number(text);
+        } catch (const Error& e) {
+          reader.fail(line, "Step", attr, e.what());
+        }
+      };
+      if (step.timed) {
+        step.duration = number_of("duration", duration);
+        if (!(step.duration > 0)) reader.fail(line, "Step", "duration", "must be > 0, got '" + duration + "'");
+        const std::string ts = v["time_step"].given ? v["time_step"].text : default_time_step;
+        step.auto_time_step = ts == "auto";
+        if (!step.auto_time_step) {
+          step.time_step = number_of("time_step", ts);
+          if (!(step.time_step > 0)) reader.fail(line, "Step", "time_step", "must be > 0 or 'auto', got '" + ts + "'");
+        }
+        step.safety_factor = v["safety_factor"].given ? number_of("safety_factor", v["safety_factor"].text) : default_safety;
+        if (!(step.safety_factor > 0 && step.safety_factor <= 1))
+          reader.fail(line, "Step", "safety_factor", "must be in (0, 1]");
+        step.damping = v["damping"].given ? number_of("damping", v["damping"].text) : default_damping;
+        if (!(step.damping >= 0)) reader.fail(line, "Step", "damping", "must be >= 0");
+        if (!built)
+          reader.fail(line, "Step", "", "time step '" + step.label +
+                                            "' comes before any build step: put a <Step> without duration with a builder first");
+      }
+      const int step_index = static_cast<int>(experiment->steps.size());
+      std::vector<std::size_t> local;
+      for (xmlNode* c = n->children; c; c = c->next) {
+        if (c->type != XML_ELEMENT_NODE) continue;
+        if (find_host_element(node_name(c)))
+          reader.fail(xmlGetLineNo(c), node_name(c), "", "<" + node_name(c) + "> cannot be inside a <Step>");
+        const std::size_t index = add_plugin(c, step_index);
+        const PluginDescriptor* d = experiment->instances[index]->descriptor;
+        const bool builds = d->phases & kBuild;
+        if (builds && step.timed)
+          reader.fail(xmlGetLineNo(c), d->name, "", "builds the model (phase 'build') and must be in a <Step> without duration, not in time step '" + step.label + "'");
+        if (!builds && !step.timed)
+          reader.fail(xmlGetLineNo(c), d->name, "", "acts during time steps; it cannot be in build step '" + step.label + "' (a <Step> without duration)");
+        local.push_back(index);
+      }
+      if (!step.timed) {
+        if (local.empty()) reader.fail(line, "Step", "duration", "a build step (no duration) needs at least one builder; give a duration for a time step");
+        built = true;
+        step.active = local;
+      } else {
+        step.active = global_plugins;
+        step.active.insert(step.active.end(), local.begin(), local.end());
+        std::sort(step.active.begin(), step.active.end());  // document order
+      }
+      experiment->steps.push_back(step);
+      continue;
+    }
+    if (find_host_element(name)) reader.fail(line, name, "", "<" + name + "> is not allowed here");
+    const std::size_t index = add_plugin(n, -1);
+    const PluginDescriptor* d = experiment->instances[index]->descriptor;
+    if (d->phases & kBuild)
+      reader.fail(line, d->name, "", "builds the model (phase 'build') and must be inside a <Step> without duration");
+    global_plugins.push_back(index);
+  }
+
+  if (std::none_of(experiment->steps.begin(), experiment->steps.end(), [](const StepSpec& s) { return s.timed; }))
+    reader.fail(root_line, "Experiment", "", "no time step: add a <Step> with a duration");
+  for (std::size_t index : global_plugins) {
+    bool used = false;
+    for (const auto& s : experiment->steps)
+      if (std::find(s.active.begin(), s.active.end(), index) != s.active.end()) used = true;
+    if (!used) {
+      const auto& inst = *experiment->instances[index];
+      reader.fail(inst.line, inst.name(), "", "comes after the last time step, so it would never run");
+    }
+  }
+
+  // 4. references: each must name something made by an earlier element
+  for (const auto& ref : refs) {
+    const Declared* before = nullptr;
+    const Declared* after = nullptr;
+    std::vector<std::string> known;
+    for (const auto& d : declared) {
+      if (d.kind != ref.kind) continue;
+      if (d.order < ref.order) known.push_back(d.name);
+      if (d.name != ref.name) continue;
+      if (d.order < ref.order) before = &d;
+      else if (!after) after = &d;
+    }
+    if (before) continue;
+    if (after)
+      reader.fail(ref.line, ref.element, ref.param,
+                  ref.kind + " '" + ref.name + "' is made later, by <" + after->element + "> at line " +
+                      std::to_string(after->line) + ": move this element after it");
+    std::string list;
+    for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+    reader.fail(ref.line, ref.element, ref.param,
+                "unknown " + ref.kind + " '" + ref.name + "'" + did_you_mean(ref.name, known) +
+                    (list.empty() ? "; none is defined before this element" : "; defined before this element: " + list));
+  }
+
+  // 5. the sweep table: step labels and quantity names must exist
+  std::vector<std::string> column_names;
+  for (const auto& col : experiment->table) {
+    if (!col.quantity.empty()) {
+      if (!labels.count(col.step)) {
+        std::vector<std::string> l(labels.begin(), labels.end());
+        reader.fail(col.line, "Column", "step", "unknown step '" + col.step + "'" + did_you_mean(col.step, l));
+      }
+      std::vector<std::string> q;
+      for (const auto& d : declared)
+        if (d.kind == "quantity") q.push_back(d.name);
+      if (std::find(q.begin(), q.end(), col.quantity) == q.end())
+        reader.fail(col.line, "Column", "quantity", "unknown quantity '" + col.quantity + "'" + did_you_mean(col.quantity, q));
+    }
+    column_names.push_back(col.name);
+  }
+  for (const auto& plot : experiment->plots)
+    for (const auto& c : plot.columns)
+      if (std::find(column_names.begin(), column_names.end(), c) == column_names.end())
+        reader.fail(plot.line, "SweepPlot", "columns", "unknown column '" + c + "'" + did_you_mean(c, column_names));
+
+  // 6. which step each plugin finishes in
+  for (std::size_t i = 0; i < experiment->instances.size(); ++i) {
+    int last = -1;
+    for (std::size_t s = 0; s < experiment->steps.size(); ++s) {
+      const auto& active = experiment->steps[s].active;
+      if (std::find(active.begin(), active.end(), i) != active.end()) last = static_cast<int>(s);
+    }
+    if (last >= 0) experiment->steps[last].finishing.push_back(i);
+  }
+
+  // the document as run
+  xmlChar* buffer = nullptr;
+  int size = 0;
+  xmlDocDumpFormatMemoryEnc(xml.doc, &buffer, &size, "UTF-8", 1);
+  experiment->document_as_run.assign(reinterpret_cast<const char*>(buffer), size);
+  xmlFree(buffer);
+  return experiment;
+}
+
+}  // namespace myodem

@@ -1,0 +1,105 @@
+// Experiment files: reading, ${} substitution, strict validation.
+//
+// load_experiment() reads the whole XML file, substitutes parameters,
+// type-checks every attribute against the plugin tables, constructs every
+// plugin (which checks its own ranges) and checks every reference to a set,
+// bond family or quantity, before anything runs or is written. Every error
+// is an InputError "file:line: <Element>: attribute 'x': message".
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "myodem/plugin.h"
+#include "registry.h"
+
+namespace myodem {
+
+// One element of the experiment that names a plugin.
+struct PluginInstance {
+  const PluginDescriptor* descriptor = nullptr;
+  Params params;
+  int line = 0;
+  int step = -1;  // index of the enclosing <Step>, -1 at experiment level
+  std::unique_ptr<Plugin> plugin;
+  bool initialised = false;
+  const std::string& name() const { return descriptor->name; }
+};
+
+struct StepSpec {
+  std::string label;
+  int line = 0;
+  bool timed = false;          // false: a build step (no duration)
+  double duration = 0.0;       // s
+  bool auto_time_step = true;
+  double time_step = 0.0;      // s, when !auto_time_step
+  double safety_factor = 0.5;  // auto time step = safety * 2/omega_max
+  double damping = 0.0;        // global viscous damping (1/s)
+  // plugins active in this step, in document order (indices into instances)
+  std::vector<std::size_t> active;
+  // plugins whose last active step this is (finish() after it)
+  std::vector<std::size_t> finishing;
+};
+
+// <Param name= value= unit= doc=/>: a named value for ${name}.
+struct ParamDecl {
+  std::string name, value, unit, doc;
+  int line = 0;
+  bool overridden = false;  // set on the command line (--set)
+};
+
+// <SweepTable><Column .../></SweepTable>: how a sweep tabulates its points.
+struct TableColumn {
+  std::string name, unit;
+  std::string quantity;    // a quantity's value at the end of `step`, or
+  std::string step;
+  std::string expression;  // an expression of earlier columns and Params
+  int line = 0;
+};
+
+// <SweepPlot .../>: a PNG drawn from the sweep table.
+struct PlotSpec {
+  std::string file, title, x_label, y_label;
+  std::vector<std::string> columns;
+  std::string reference, reference_label;  // an expression of the swept param
+  int line = 0;
+};
+
+struct Experiment {
+  std::filesystem::path file;
+  std::string name;
+  std::filesystem::path out_dir;  // where run folders go (relative to cwd)
+  int check_every = 100;          // steps between NaN / runaway checks
+  std::vector<ParamDecl> params;
+  std::vector<std::unique_ptr<PluginInstance>> instances;
+  std::vector<StepSpec> steps;
+  std::vector<TableColumn> table;
+  std::vector<PlotSpec> plots;
+  std::string document_as_run;  // the XML after substitution
+
+  const ParamDecl* param(const std::string& name) const;
+  std::map<std::string, double> numeric_params() const;
+};
+
+// Reads and validates `file`. `overrides` are --set name=value pairs; an
+// unknown name is an error. Plugin folders named in the file are loaded
+// into `registry`.
+std::unique_ptr<Experiment> load_experiment(
+    const std::filesystem::path& file,
+    const std::map<std::string, std::string>& overrides,
+    PluginRegistry& registry);
+
+// Parses "name=value" (for --set). Throws Error.
+std::pair<std::string, std::string> parse_assignment(const std::string& text);
+
+// The host's own elements and their attributes (for the schema and docs).
+struct HostElement {
+  std::string name, doc;
+  std::vector<ParamSpec> attributes;
+};
+const std::vector<HostElement>& host_elements();
+
+}  // namespace myodem

@@ -1,0 +1,72 @@
+// muparser wrapper: the only place that knows muparser.
+#include "expression.h"
+
+#include <muParser.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "myodem/error.h"
+
+namespace myodem {
+
+namespace {
+bool parse_plain_number(const std::string& text, double& value) {
+  const char* begin = text.c_str();
+  while (*begin == ' ' || *begin == '\t') ++begin;
+  if (*begin == '\0') return false;
+  char* end = nullptr;
+  errno = 0;
+  value = std::strtod(begin, &end);
+  if (errno == ERANGE || end == begin) return false;
+  while (*end == ' ' || *end == '\t') ++end;
+  return *end == '\0' && std::isfinite(value);
+}
+
+double run_parser(const std::string& text,
+                  const std::map<std::string, double>* variables) {
+  mu::Parser parser;
+  // copies so muparser can keep pointers to them
+  std::map<std::string, double> values;
+  if (variables) values = *variables;
+  try {
+    parser.DefineConst("pi", M_PI);
+    for (auto& [name, value] : values) parser.DefineVar(name, &value);
+    parser.SetExpr(text);
+    const double result = parser.Eval();
+    if (!std::isfinite(result)) throw Error("bad number '" + text + "': the result is not finite");
+    return result;
+  } catch (const mu::Parser::exception_type& e) {
+    throw Error("bad number '" + text + "': " + e.GetMsg());
+  }
+}
+}  // namespace
+
+double evaluate_number(const std::string& text) {
+  double value = 0.0;
+  if (parse_plain_number(text, value)) return value;
+  if (text.find_first_not_of(" \t") == std::string::npos)
+    throw Error("bad number '': empty value");
+  return run_parser(text, nullptr);
+}
+
+double evaluate_expression(const std::string& text,
+                           const std::map<std::string, double>& variables) {
+  return run_parser(text, &variables);
+}
+
+std::string format_number(double value) {
+  char buffer[40];
+  std::snprintf(buffer, sizeof buffer, "%.17g", value);
+  // prefer the shortest text that reads back the same
+  for (int precision = 6; precision < 17; ++precision) {
+    char shorter[40];
+    std::snprintf(shorter, sizeof shorter, "%.*g", precision, value);
+    if (std::strtod(shorter, nullptr) == value) return shorter;
+  }
+  return buffer;
+}
+
+}  // namespace myodem

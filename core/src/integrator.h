@@ -1,0 +1,27 @@
+// The host's explicit integrator (ODE is not in the time loop: dWorldStep is
+// several times slower than this plain kernel, ARCHITECTURE.md section 3).
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "myodem/model.h"
+
+namespace myodem {
+
+// Symplectic (semi-implicit) Euler with global viscous damping c (1/s):
+//   v <- ((1 - c dt/2) v + dt f/m) / (1 + c dt/2);   x <- x + dt v
+// (the damping term is centred, so any c*dt is stable). Elements listed in
+// `prescribed` are moved by x <- x + dt v with the velocity their constraint
+// set; their force and the damping are ignored.
+void integrate_symplectic_euler(State& state, double dt, double damping,
+                                const std::vector<Index>& prescribed);
+
+// Largest stable time step: the highest angular frequency is bounded by
+// omega_max^2 <= max_i 2 k_i / m_i (Gershgorin on M^-1 K), k_i the sum of
+// the stiffnesses of the springs on element i; dt = safety * 2 / omega_max.
+// Prescribed elements are left out. Returns 0 if no element has stiffness.
+double stable_time_step(const State& state, std::span<const double> stiffness_per_element,
+                        double safety_factor);
+
+}  // namespace myodem

@@ -1,0 +1,145 @@
+// Plugin registry and loader (dlopen).
+#include "registry.h"
+
+#include <dlfcn.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <sstream>
+
+namespace myodem {
+
+namespace fs = std::filesystem;
+
+void PluginRegistry::add(PluginDescriptor descriptor) {
+  if (descriptor.name.empty()) throw Error(current_library_ + ": a plugin has no name");
+  if (!descriptor.create)
+    throw Error(current_library_ + ": plugin '" + descriptor.name + "' has no factory");
+  descriptor.library = current_library_;
+  for (const auto& existing : descriptors_)
+    if (existing.name == descriptor.name)
+      throw Error("plugin '" + descriptor.name + "' is defined twice: in " +
+                  existing.library + " and in " + descriptor.library);
+  descriptors_.push_back(std::move(descriptor));
+}
+
+const PluginDescriptor* PluginRegistry::find(const std::string& name) const {
+  for (const auto& d : descriptors_)
+    if (d.name == name) return &d;
+  return nullptr;
+}
+
+std::vector<std::string> PluginRegistry::names() const {
+  std::vector<std::string> out;
+  for (const auto& d : descriptors_) out.push_back(d.name);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+void PluginRegistry::load_library(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec))
+    throw Error("plugin library " + file.string() + ": no such file");
+  if (!fs::is_regular_file(file, ec))
+    throw Error("plugin library " + file.string() + ": not a regular file");
+  const std::string canonical = fs::canonical(file, ec).string();
+  if (loaded_.count(canonical)) return;
+
+  void* handle = dlopen(canonical.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle) {
+    const char* why = dlerror();
+    throw Error("plugin library " + file.string() + ": cannot be loaded: " +
+                (why ? why : "unknown reason"));
+  }
+  using EntryFn = const myodem_plugin_entry_t* (*)();
+  dlerror();
+  auto entry = reinterpret_cast<EntryFn>(dlsym(handle, MYODEM_PLUGIN_ENTRY_SYMBOL));
+  if (!entry) {
+    dlclose(handle);
+    throw Error("plugin library " + file.string() +
+                ": not a myodem plugin (no '" MYODEM_PLUGIN_ENTRY_SYMBOL
+                "' entry point; write MYODEM_PLUGIN_LIBRARY(name) in one source)");
+  }
+  const myodem_plugin_entry_t* info = entry();
+  if (!info || !info->register_plugins) {
+    dlclose(handle);
+    throw Error("plugin library " + file.string() + ": its entry point returned no plugins");
+  }
+  if (info->abi_version != kSdkAbiVersion) {
+    const int theirs = info->abi_version;
+    dlclose(handle);
+    std::ostringstream msg;
+    msg << "plugin library " << file.string() << ": built for myodem SDK ABI version "
+        << theirs << ", but this myodem has SDK ABI version " << kSdkAbiVersion
+        << "; rebuild the plugin against this SDK";
+    throw Error(msg.str());
+  }
+  // the library stays loaded for the life of the process: descriptors hold
+  // function pointers into it
+  current_library_ = file.string();
+  try {
+    info->register_plugins(this);
+  } catch (...) {
+    current_library_.clear();
+    throw;
+  }
+  current_library_.clear();
+  loaded_.insert(canonical);
+  files_.push_back(file);
+}
+
+void PluginRegistry::load_folder(const fs::path& folder, bool must_exist) {
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) {
+    if (must_exist) throw Error("plugin folder " + folder.string() + ": no such folder");
+    return;
+  }
+  std::vector<fs::path> libraries;
+  for (const auto& entry : fs::directory_iterator(folder, ec))
+    if (entry.path().extension() == ".so") libraries.push_back(entry.path());
+  std::sort(libraries.begin(), libraries.end());
+  for (const auto& lib : libraries) load_library(lib);
+}
+
+std::vector<fs::path> PluginRegistry::default_search_path() {
+  std::vector<fs::path> path;
+  std::error_code ec;
+  // the folder of the build this binary belongs to, or the installed one
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  const fs::path build_dir = MYODEM_BUILD_PLUGIN_DIR;
+  bool in_build_tree = false;
+  if (!ec) {
+    const fs::path installed = exe.parent_path().parent_path() / MYODEM_INSTALL_PLUGIN_DIR;
+    const fs::path build_root = build_dir.parent_path();
+    const std::string exe_text = exe.string();
+    in_build_tree = exe_text.rfind(build_root.string() + "/", 0) == 0;
+    if (!in_build_tree && fs::is_directory(installed, ec)) path.push_back(installed);
+  }
+  if ((in_build_tree || path.empty()) && fs::is_directory(build_dir, ec))
+    path.insert(path.begin(), build_dir);
+  if (const char* env = std::getenv("MYODEM_PLUGIN_PATH")) {
+    std::stringstream in(env);
+    std::string item;
+    while (std::getline(in, item, ':'))
+      if (!item.empty()) path.emplace_back(item);
+  }
+  return path;
+}
+
+void PluginRegistry::load_default() {
+  const auto path = default_search_path();
+  std::error_code ec;
+  for (const auto& entry : path) {
+    // MYODEM_PLUGIN_PATH may name libraries as well as folders; a name that
+    // does not exist is the user's mistake and an error
+    if (fs::is_regular_file(entry, ec))
+      load_library(entry);
+    else if (fs::is_directory(entry, ec))
+      load_folder(entry, false);
+    else
+      throw Error("MYODEM_PLUGIN_PATH: " + entry.string() + ": no such file or folder");
+  }
+}
+
+}  // namespace myodem

@@ -1,0 +1,121 @@
+// run.json and run folders.
+#include "run_output.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <ctime>
+#include <fstream>
+
+#include "expression.h"
+#include "myodem/version.h"
+#include "simulation.h"
+
+namespace myodem {
+
+namespace fs = std::filesystem;
+
+fs::path create_run_dir(const fs::path& out_dir, const std::string& name, const fs::path& explicit_dir, bool force) {
+  std::error_code ec;
+  if (!explicit_dir.empty()) {
+    if (fs::exists(explicit_dir, ec)) {
+      if (!fs::is_directory(explicit_dir, ec))
+        throw Error(explicit_dir.string() + ": exists and is not a folder");
+      if (!fs::is_empty(explicit_dir, ec)) {
+        if (!force)
+          throw Error(explicit_dir.string() + ": folder exists and is not empty; nothing was overwritten "
+                      "(use --force to replace it, or choose another --out)");
+        fs::remove_all(explicit_dir, ec);
+        if (ec) throw Error(explicit_dir.string() + ": cannot remove: " + ec.message());
+      }
+    }
+    fs::create_directories(explicit_dir, ec);
+    if (ec) throw Error(explicit_dir.string() + ": cannot create folder: " + ec.message());
+    return explicit_dir;
+  }
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  localtime_r(&now, &tm);
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", &tm);
+  const fs::path base = out_dir / (name + "-" + stamp);
+  for (int n = 1; n < 10000; ++n) {
+    fs::path candidate = n == 1 ? base : fs::path(base.string() + "-" + std::to_string(n));
+    fs::create_directories(out_dir, ec);
+    if (ec) throw Error(out_dir.string() + ": cannot create folder: " + ec.message());
+    // create_directory is atomic: false if it already existed
+    if (fs::create_directory(candidate, ec)) return candidate;
+    if (ec) throw Error(candidate.string() + ": cannot create folder: " + ec.message());
+  }
+  throw Error(out_dir.string() + ": cannot find a free run folder name");
+}
+
+namespace {
+nlohmann::json number(double v) {
+  if (std::isfinite(v)) return v;
+  return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
+}
+}  // namespace
+
+void write_run_json(const fs::path& file, const Experiment& experiment, const RunOptions& options,
+                    const RunRecord& record) {
+  nlohmann::ordered_json j;
+  j["myodem_version"] = kVersion;
+  j["sdk_abi_version"] = kSdkAbiVersion;
+  j["experiment"] = experiment.name;
+  j["experiment_file"] = experiment.file.string();
+  j["command_line"] = options.command_line;
+  j["status"] = record.status;
+  if (!record.message.empty()) j["message"] = record.message;
+  if (record.status == "failed") {
+    j["failure"] = {{"step", record.failed_step},
+                    {"time_step", record.failed_at_step},
+                    {"time", number(record.failed_at_time)},
+                    {"element", record.failed_element},
+                    {"note", "everything written before the failure is kept in this folder"}};
+  }
+  auto& params = j["parameters"];
+  params = nlohmann::ordered_json::object();
+  for (const auto& p : experiment.params)
+    params[p.name] = {{"value", p.value}, {"unit", p.unit}, {"set_on_command_line", p.overridden}};
+  j["model"] = {{"elements", record.elements}, {"bonds", record.bonds}};
+  for (const auto& [family, count] : record.bonds_per_family) j["model"]["bonds_per_family"][family] = count;
+  auto& steps = j["steps"];
+  steps = nlohmann::ordered_json::array();
+  for (const auto& s : record.steps) {
+    nlohmann::ordered_json st;
+    st["label"] = s.label;
+    st["kind"] = s.timed ? "time" : "build";
+    st["start_time_s"] = number(s.start_time);
+    st["end_time_s"] = number(s.end_time);
+    if (s.timed) {
+      st["time_steps"] = s.steps;
+      st["time_step_s"] = number(s.time_step);
+      st["time_step_auto"] = s.auto_time_step;
+    }
+    st["wall_seconds"] = number(s.wall_seconds);
+    for (const auto& [name, value] : s.quantities) st["final"][name] = number(value);
+    steps.push_back(st);
+  }
+  auto& phases = j["timings"];
+  phases["wall_seconds"] = number(record.wall_seconds);
+  phases["total_time_steps"] = record.total_steps;
+  phases["timed_one_step_in"] = record.timing_sample_every;
+  for (int p = 0; p < static_cast<int>(HostPhase::kCount); ++p)
+    phases["phase_seconds"][host_phase_name(static_cast<HostPhase>(p))] = number(record.phase_seconds[p]);
+  j["contacts"] = {{"ode_collide_calls", record.ode_collide_calls},
+                   {"refreshes", record.contact_refreshes},
+                   {"candidates", record.contact_candidates},
+                   {"memory_bytes", record.contact_memory_bytes}};
+  j["outputs"] = record.outputs;
+  // write to a temporary file, then rename: a crash never leaves half a file
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp);
+    out << j.dump(2) << '\n';
+    if (!out) throw Error(file.string() + ": cannot write");
+  }
+  fs::rename(tmp, file);
+}
+
+}  // namespace myodem

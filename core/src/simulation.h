@@ -1,0 +1,111 @@
+// One run of an experiment: the build steps, then the time loop of each
+// time step as a flat list of named, timed phases (ARCHITECTURE.md s. 4).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "contacts.h"
+#include "experiment.h"
+#include "progress.h"
+
+namespace myodem {
+
+enum class HostPhase : int {
+  kBuild,
+  kInit,
+  kBeginStep,
+  kClearForces,
+  kContacts,
+  kPreForce,
+  kForce,
+  kPostForce,
+  kIntegrate,
+  kEndOfStep,
+  kChecks,
+  kCount
+};
+const char* host_phase_name(HostPhase phase);
+
+struct StepRecord {
+  std::string label;
+  bool timed = false;
+  double start_time = 0, end_time = 0;  // s
+  std::uint64_t steps = 0;
+  double time_step = 0;                  // s
+  bool auto_time_step = false;
+  double wall_seconds = 0;
+  std::map<std::string, double> quantities;  // every quantity at the step's end
+};
+
+struct RunRecord {
+  std::string status = "running";  // running | completed | failed
+  std::string message;
+  // where a failed run stopped
+  std::string failed_step;
+  std::uint64_t failed_at_step = 0;
+  double failed_at_time = 0;
+  long long failed_element = -1;
+  std::vector<StepRecord> steps;
+  std::array<double, static_cast<int>(HostPhase::kCount)> phase_seconds{};
+  int timing_sample_every = 1;  // phases were timed on 1 step in this many
+  std::uint64_t total_steps = 0;
+  double wall_seconds = 0;
+  std::uint64_t ode_collide_calls = 0, contact_refreshes = 0;
+  std::size_t contact_candidates = 0;
+  std::size_t contact_memory_bytes = 0;
+  std::size_t elements = 0, bonds = 0;
+  std::map<std::string, std::size_t> bonds_per_family;
+  std::vector<std::string> outputs;  // files written in the run folder
+};
+
+struct RunOptions {
+  std::filesystem::path run_dir;  // must exist; experiment.xml, run.json go here
+  std::FILE* progress = stdout;   // null: silent
+  bool terminal = false;          // live progress line
+  bool profile = false;           // time every step's phases (else 1 in 64)
+  std::string command_line;
+  std::map<std::string, std::string> overrides;
+};
+
+class Simulation {
+ public:
+  Simulation(Experiment& experiment, RunOptions options);
+  ~Simulation();
+
+  // Runs everything; never throws for a failed run (NaN, runaway, a plugin
+  // error at run time): the record says "failed" and why, and everything
+  // written so far stays. run.json is rewritten after each step.
+  const RunRecord& run();
+
+  Model& model() { return model_; }
+  const RunRecord& record() const { return record_; }
+  std::string profile_table() const;
+
+ private:
+  void run_build_step(std::size_t index);
+  void run_time_step(std::size_t index);
+  void check_state(const StepSpec& step);
+  void record_step_end(StepRecord& rec);
+  void write_run_json();
+  void finish_plugins(const std::vector<std::size_t>& which);
+
+  Experiment& experiment_;
+  RunOptions options_;
+  Model model_;
+  OdeContacts contacts_;
+  Context context_;
+  RunRecord record_;
+  Progress progress_;
+};
+
+// Writes run.json (nlohmann::json).
+void write_run_json(const std::filesystem::path& file, const Experiment& experiment,
+                    const RunOptions& options, const RunRecord& record);
+
+}  // namespace myodem

@@ -1,0 +1,336 @@
+// Sweep driver: child processes of `myodem run`, one per point.
+#include "sweep.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "experiment.h"
+#include "expression.h"
+#include "plot.h"
+#include "progress.h"
+
+extern char** environ;
+
+namespace myodem {
+
+namespace fs = std::filesystem;
+
+void parse_vary(const std::string& text, std::string& variable, std::vector<double>& values) {
+  const auto [name, spec] = parse_assignment(text);
+  variable = name;
+  values.clear();
+  auto number = [&](const std::string& t) {
+    try {
+      return evaluate_number(t);
+    } catch (const Error& e) {
+      throw Error("--vary " + text + ": " + e.what());
+    }
+  };
+  if (spec.find(':') != std::string::npos) {
+    std::vector<std::string> parts;
+    std::stringstream in(spec);
+    std::string item;
+    while (std::getline(in, item, ':')) parts.push_back(item);
+    if (parts.size() != 3) throw Error("--vary " + text + ": expected name=from:to:step");
+    const double from = number(parts[0]), to = number(parts[1]), step = number(parts[2]);
+    if (!(step > 0)) throw Error("--vary " + text + ": step must be > 0");
+    if (to < from) throw Error("--vary " + text + ": 'to' must be >= 'from'");
+    const auto count = static_cast<long>(std::floor((to - from) / step + 1e-9)) + 1;
+    if (count > 100000) throw Error("--vary " + text + ": more than 100000 points");
+    for (long k = 0; k < count; ++k) {
+      // 12 decimals: 0.1 is written 0.1, not 0.10000000000000001
+      double v = std::round((from + k * step) * 1e12) / 1e12;
+      if (v == 0.0) v = 0.0;  // no -0
+      values.push_back(v);
+    }
+  } else {
+    std::stringstream in(spec);
+    std::string item;
+    while (std::getline(in, item, ',')) values.push_back(number(item));
+  }
+  if (values.empty()) throw Error("--vary " + text + ": no values");
+}
+
+namespace {
+
+std::string point_name(const std::string& variable, double value) {
+  return variable + "=" + format_number(value);
+}
+
+fs::path default_folder(const Experiment& e, const std::string& variable) {
+  return e.out_dir / (e.name + "-sweep-" + variable);
+}
+
+std::string point_status(const fs::path& dir) {
+  std::ifstream in(dir / "run.json");
+  if (!in) return "";
+  try {
+    nlohmann::json j = nlohmann::json::parse(in);
+    return j.value("status", "");
+  } catch (const std::exception&) {
+    return "";
+  }
+}
+
+struct Child {
+  pid_t pid;
+  std::size_t point;
+};
+
+pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, const fs::path& log) {
+  std::vector<std::string> args = {o.self_executable.string(), "run", o.experiment_file.string(), "--out",
+                                   dir.string(), "--force", "--set", o.variable + "=" + format_number(value)};
+  for (const auto& [name, v] : o.overrides) {
+    args.push_back("--set");
+    args.push_back(name + "=" + v);
+  }
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) throw Error("cannot start " + args[0] + ": " + std::strerror(rc));
+  return pid;
+}
+
+}  // namespace
+
+SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
+  // validate the experiment at every point before starting anything
+  auto first = o.overrides;
+  first[o.variable] = format_number(o.values.front());
+  auto experiment = load_experiment(o.experiment_file, first, registry);
+  for (double v : {o.values.front(), o.values.back()}) {
+    auto with = o.overrides;
+    with[o.variable] = format_number(v);
+    load_experiment(o.experiment_file, with, registry);
+  }
+  SweepResult result;
+  result.folder = o.out.empty() ? default_folder(*experiment, o.variable) : o.out;
+  result.points = static_cast<int>(o.values.size());
+
+  // a sweep folder belongs to one sweep: refuse to mix two
+  std::error_code ec;
+  const fs::path manifest = result.folder / "sweep.json";
+  nlohmann::ordered_json wanted;
+  wanted["experiment_file"] = fs::absolute(o.experiment_file).lexically_normal().string();
+  wanted["variable"] = o.variable;
+  wanted["values"] = o.values;
+  nlohmann::ordered_json fixed = nlohmann::ordered_json::object();
+  for (const auto& [k, v] : o.overrides) fixed[k] = v;
+  wanted["set"] = fixed;
+  if (fs::exists(manifest, ec) && !o.force) {
+    std::ifstream in(manifest);
+    nlohmann::ordered_json have = nlohmann::ordered_json::parse(in, nullptr, false);
+    if (have.is_discarded() || have["experiment_file"] != wanted["experiment_file"] ||
+        have["variable"] != wanted["variable"] || have["set"] != wanted["set"] || have["values"] != wanted["values"])
+      throw Error(result.folder.string() + ": holds another sweep (see its sweep.json); nothing was touched. "
+                  "Use --out for a new folder, or --force to start this one again");
+  } else if (fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec)) {
+    if (!o.force)
+      throw Error(result.folder.string() + ": exists and is not a sweep folder; nothing was touched (use --out or --force)");
+  }
+  if (o.force) fs::remove_all(result.folder, ec);
+  fs::create_directories(result.folder / "points", ec);
+  fs::create_directories(result.folder / "logs", ec);
+  if (ec) throw Error(result.folder.string() + ": cannot create: " + ec.message());
+  {
+    std::ofstream out(manifest);
+    out << wanted.dump(2) << '\n';
+  }
+
+  const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
+  std::vector<std::size_t> todo;
+  for (std::size_t k = 0; k < o.values.size(); ++k) {
+    const fs::path dir = result.folder / "points" / point_name(o.variable, o.values[k]);
+    if (point_status(dir) == "completed") ++result.skipped;
+    else todo.push_back(k);
+  }
+  std::printf("sweep %s over %s: %d points (%d already done), %d at a time, in %s\n", experiment->name.c_str(),
+              o.variable.c_str(), result.points, result.skipped, jobs, result.folder.string().c_str());
+  std::fflush(stdout);
+
+  std::vector<Child> running;
+  std::size_t next = 0;
+  const auto start = std::chrono::steady_clock::now();
+  auto last_print = start - std::chrono::hours(1);
+  std::size_t finished = 0;
+  std::vector<std::string> failures;
+  auto show = [&](bool final_line) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!final_line && now - last_print < std::chrono::milliseconds(o.terminal ? 250 : 10000)) return;
+    last_print = now;
+    const double wall = std::chrono::duration<double>(now - start).count();
+    const double eta = finished ? wall / finished * (todo.size() - finished) : NAN;
+    std::printf("%s[%zu/%zu points] %d failed, %zu running, elapsed %s, ETA %s%s", o.terminal ? "\r" : "",
+                finished + result.skipped, o.values.size(), result.failed, running.size(),
+                Progress::format_duration(wall).c_str(), final_line ? "done" : Progress::format_duration(eta).c_str(),
+                o.terminal ? (final_line ? "\033[K\n" : "\033[K") : "\n");
+    std::fflush(stdout);
+  };
+  while (next < todo.size() || !running.empty()) {
+    while (next < todo.size() && static_cast<int>(running.size()) < jobs) {
+      const std::size_t k = todo[next++];
+      const std::string name = point_name(o.variable, o.values[k]);
+      running.push_back({spawn_point(o, o.values[k], result.folder / "points" / name,
+                                     result.folder / "logs" / (name + ".log")),
+                         k});
+    }
+    int status = 0;
+    const pid_t pid = waitpid(-1, &status, 0);
+    if (pid < 0) break;
+    auto it = std::find_if(running.begin(), running.end(), [&](const Child& c) { return c.pid == pid; });
+    if (it == running.end()) continue;
+    const std::string name = point_name(o.variable, o.values[it->point]);
+    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 &&
+                    point_status(result.folder / "points" / name) == "completed";
+    if (!ok) {
+      ++result.failed;
+      failures.push_back(name + " (log: " + (result.folder / "logs" / (name + ".log")).string() + ")");
+    }
+    ++finished;
+    running.erase(it);
+    show(false);
+  }
+  show(true);
+  for (const auto& f : failures) std::printf("  point failed: %s\n", f.c_str());
+  const SweepResult table = tabulate_sweep(o, registry);
+  result.table = table.table;
+  result.plots = table.plots;
+  result.completed = table.completed;
+  return result;
+}
+
+SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
+  auto overrides = o.overrides;
+  overrides[o.variable] = format_number(o.values.front());
+  auto experiment = load_experiment(o.experiment_file, overrides, registry);
+  SweepResult result;
+  result.folder = o.out.empty() ? default_folder(*experiment, o.variable) : o.out;
+  result.points = static_cast<int>(o.values.size());
+
+  std::vector<TableColumn> columns = experiment->table;
+  if (columns.empty()) {
+    // no <SweepTable>: every quantity at the end of the last step
+    const auto& last = experiment->steps.back();
+    const fs::path any = result.folder / "points" / point_name(o.variable, o.values.front());
+    std::ifstream in(any / "run.json");
+    if (in) {
+      auto j = nlohmann::json::parse(in, nullptr, false);
+      if (!j.is_discarded() && j.contains("steps") && !j["steps"].empty())
+        for (auto& [name, value] : j["steps"].back()["final"].items())
+          columns.push_back({name, "", name, last.label, "", 0});
+    }
+  }
+  const auto params = experiment->numeric_params();
+  std::vector<std::vector<double>> rows;
+  std::vector<std::string> statuses;
+  for (double v : o.values) {
+    std::vector<double> row;
+    const fs::path dir = result.folder / "points" / point_name(o.variable, v);
+    std::ifstream in(dir / "run.json");
+    nlohmann::json j = in ? nlohmann::json::parse(in, nullptr, false) : nlohmann::json();
+    const std::string status = j.is_object() ? j.value("status", "missing") : "missing";
+    statuses.push_back(status);
+    if (status == "completed") ++result.completed;
+    std::map<std::string, double> vars = params;
+    vars[o.variable] = v;
+    for (const auto& col : columns) {
+      double value = NAN;
+      if (!col.quantity.empty()) {
+        if (j.is_object() && j.contains("steps"))
+          for (const auto& st : j["steps"])
+            if (st.value("label", "") == col.step && st.contains("final") && st["final"].contains(col.quantity) &&
+                st["final"][col.quantity].is_number())
+              value = st["final"][col.quantity].get<double>();
+      } else {
+        try {
+          value = evaluate_expression(col.expression, vars);
+        } catch (const Error& e) {
+          throw Error(o.experiment_file.string() + ":" + std::to_string(col.line) + ": <Column>: attribute 'expression': " + e.what());
+        }
+      }
+      if (status != "completed") value = NAN;
+      vars[col.name] = value;
+      row.push_back(value);
+    }
+    rows.push_back(row);
+  }
+  // the table
+  result.table = result.folder / "table.csv";
+  {
+    std::ofstream out(result.table.string() + ".tmp");
+    const ParamDecl* decl = experiment->param(o.variable);
+    out << o.variable << " [" << (decl && !decl->unit.empty() ? decl->unit : "1") << "]";
+    for (const auto& col : columns) out << ',' << col.name << " [" << (col.unit.empty() ? "1" : col.unit) << "]";
+    out << ",status\n";
+    for (std::size_t r = 0; r < rows.size(); ++r) {
+      out << format_number(o.values[r]);
+      for (double x : rows[r]) out << ',' << (std::isfinite(x) ? format_number(x) : "nan");
+      out << ',' << statuses[r] << '\n';
+    }
+  }
+  fs::rename(result.table.string() + ".tmp", result.table);
+  // the plots
+  for (const auto& plot : experiment->plots) {
+    PlotSpecPng png;
+    png.title = plot.title.empty() ? experiment->name : plot.title;
+    png.x_label = plot.x_label.empty() ? o.variable : plot.x_label;
+    png.y_label = plot.y_label;
+    for (const auto& name : plot.columns) {
+      PlotSeries series;
+      series.label = name;
+      const auto c = std::find_if(columns.begin(), columns.end(), [&](const TableColumn& t) { return t.name == name; }) -
+                     columns.begin();
+      for (std::size_t r = 0; r < rows.size(); ++r) {
+        series.x.push_back(o.values[r]);
+        series.y.push_back(rows[r][c]);
+      }
+      png.series.push_back(series);
+    }
+    if (!plot.reference.empty()) {
+      PlotSeries ref;
+      ref.label = plot.reference_label;
+      ref.points = false;
+      const double lo = o.values.front(), hi = o.values.back();
+      std::map<std::string, double> vars = params;
+      for (int k = 0; k <= 600; ++k) {
+        const double x = lo + (hi - lo) * k / 600.0;
+        vars[o.variable] = x;
+        try {
+          ref.x.push_back(x);
+          ref.y.push_back(evaluate_expression(plot.reference, vars));
+        } catch (const Error& e) {
+          throw Error(o.experiment_file.string() + ":" + std::to_string(plot.line) + ": <SweepPlot>: attribute 'reference': " + e.what());
+        }
+      }
+      png.series.push_back(ref);
+    }
+    const fs::path file = result.folder / plot.file;
+    write_png_plot(file, png);
+    result.plots.push_back(file);
+  }
+  return result;
+}
+
+}  // namespace myodem

@@ -1,0 +1,42 @@
+// `myodem sweep`: many independent runs of one experiment (one per value of
+// a parameter), in parallel on the local cores, resumable, then one table
+// and the plots the experiment's <SweepTable>/<SweepPlot> describe.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "registry.h"
+
+namespace myodem {
+
+struct SweepOptions {
+  std::filesystem::path experiment_file;
+  std::string variable;
+  std::vector<double> values;
+  std::map<std::string, std::string> overrides;  // --set, for every point
+  std::filesystem::path out;                     // sweep folder; empty: default
+  int jobs = 0;                                  // 0: the number of cores
+  bool force = false;                            // start again from nothing
+  std::filesystem::path self_executable;         // the myodem binary
+  bool terminal = false;
+};
+
+// "strain=-0.7:0.7:0.01" (from:to:step, both ends included) or
+// "alpha=0.25,0.5,1". Throws Error.
+void parse_vary(const std::string& text, std::string& variable, std::vector<double>& values);
+
+struct SweepResult {
+  std::filesystem::path folder, table, plots_dir;
+  std::vector<std::filesystem::path> plots;
+  int points = 0, completed = 0, failed = 0, skipped = 0;
+};
+
+SweepResult run_sweep(const SweepOptions& options, PluginRegistry& registry);
+
+// Builds table.csv and the plots from the point folders already there.
+SweepResult tabulate_sweep(const SweepOptions& options, PluginRegistry& registry);
+
+}  // namespace myodem
