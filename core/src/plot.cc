@@ -33,7 +33,7 @@ void write_png_plot(const fs::path& png, const PlotSpecPng& plot) {
     gp << "set title " << quote(plot.title) << " noenhanced\n";
     gp << "set xlabel " << quote(plot.x_label) << " noenhanced\n";
     gp << "set ylabel " << quote(plot.y_label) << " noenhanced\n";
-    gp << "set grid\nset key outside right top box noenhanced\nset datafile missing 'nan'\n";
+    gp << "set grid\nset key top right box opaque noenhanced\nset datafile missing 'nan'\n";
     gp << "set xzeroaxis lt -1 lw 1\n";
     for (std::size_t s = 0; s < plot.series.size(); ++s) {
       gp << "$series" << s << " << EOD\n";

@@ -1,0 +1,1 @@
+myodem_add_plugin(ActiveFiberLaw SOURCES active_fiber_law.cc)

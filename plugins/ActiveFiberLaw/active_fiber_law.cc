@@ -1,0 +1,163 @@
+// ActiveFiberLaw: contractile force of muscle fiber springs (Roux et al.,
+// equation 1), scaled by an activation alpha, constant or read from a
+// published quantity (an AlphaRamp) once per step.
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "active_fiber_law.h"
+#include "myodem/plugin.h"
+
+namespace {
+
+using myodem::Context;
+using myodem::Index;
+using myodem::Model;
+using myodem::Params;
+
+struct ActiveFiberConfig {
+  std::string family;
+  double fmax = 0.3;       // N
+  double lc_ratio = 0.56;  // lc / l0
+  bool alpha_is_constant = true;
+  double alpha_constant = 1.0;  // 1
+  std::string alpha_quantity;   // when not constant
+};
+
+// what the published quantity reads; outlives the plugin if need be
+struct ActiveForceRecord {
+  double mean_force = 0.0;  // N, over the springs, at the last force()
+};
+
+class ActiveFiberLaw final : public myodem::Plugin {
+ public:
+  explicit ActiveFiberLaw(const Params& p) {
+    config_.family = p.text("family");
+    config_.fmax = p.non_negative("fmax");
+    config_.lc_ratio = p.positive("lc_ratio");
+    config_.alpha_is_constant = p.is_number("alpha");
+    if (config_.alpha_is_constant)
+      config_.alpha_constant = p.real("alpha");
+    else
+      config_.alpha_quantity = p.text("alpha");
+  }
+
+  void declare(myodem::Declarations& d) const override {
+    d.publishes(force_name());
+  }
+
+  void init(Context& ctx) override {
+    Model& model = ctx.model;
+    if (!model.has_bond_family(config_.family) ||
+        model.find_bond_family(config_.family).size() == 0)
+      throw myodem::Error("ActiveFiberLaw: bond family '" + config_.family +
+                          "' has no bonds");
+    const myodem::BondFamily& family = model.find_bond_family(config_.family);
+
+    // own copy of the springs and their critical elongation lc = ratio*l0
+    first_ = family.first;
+    second_ = family.second;
+    rest_length_ = family.rest_length;
+    critical_elongation_.resize(rest_length_.size());
+    for (std::size_t b = 0; b < rest_length_.size(); ++b)
+      critical_elongation_[b] = config_.lc_ratio * rest_length_[b];
+
+    // the activation: a constant or a quantity published earlier
+    if (config_.alpha_is_constant) {
+      const double alpha = config_.alpha_constant;
+      alpha_ = [alpha] { return alpha; };
+    } else {
+      if (!model.has_quantity(config_.alpha_quantity))
+        throw myodem::Error(
+            "ActiveFiberLaw: quantity '" + config_.alpha_quantity +
+            "' (alpha) is not published; declare its AlphaRamp before this "
+            "ActiveFiberLaw" +
+            myodem::did_you_mean(config_.alpha_quantity,
+                                 model.quantity_names()));
+      alpha_ = model.quantity(config_.alpha_quantity).value;
+    }
+
+    record_ = std::make_shared<ActiveForceRecord>();
+    std::shared_ptr<const ActiveForceRecord> record = record_;
+    model.publish({force_name(), "N",
+                   "mean active force per spring of family '" +
+                       config_.family + "' (equation 1)",
+                   [record] { return record->mean_force; }});
+  }
+
+  void force(Context& ctx) override {
+    const double alpha = alpha_();
+    // no activation, no force
+    if (alpha == 0.0 || config_.fmax == 0.0) {
+      record_->mean_force = 0.0;
+      return;
+    }
+    myodem::State& s = ctx.model.state();
+    const double total = myodem::accumulate_active_forces(
+        first_.size(), first_.data(), second_.data(), rest_length_.data(),
+        critical_elongation_.data(), alpha, config_.fmax, s.px.data(),
+        s.py.data(), s.pz.data(), s.fx.data(), s.fy.data(), s.fz.data());
+    record_->mean_force = total / static_cast<double>(first_.size());
+  }
+
+  void add_stiffness(const Model&,
+                     std::span<double> k_per_element) const override {
+    // steepest slope of the law, 2*alpha*fmax/lc, at alpha = max(1, |alpha|)
+    const double alpha_bound =
+        config_.alpha_is_constant ? std::max(1.0, std::abs(config_.alpha_constant))
+                                  : 1.0;
+    for (std::size_t b = 0; b < first_.size(); ++b) {
+      const double slope =
+          2.0 * alpha_bound * config_.fmax / critical_elongation_[b];
+      k_per_element[first_[b]] += slope;
+      k_per_element[second_[b]] += slope;
+    }
+  }
+
+ private:
+  std::string force_name() const { return "active." + config_.family + ".force"; }
+
+  ActiveFiberConfig config_;
+  std::vector<Index> first_;
+  std::vector<Index> second_;
+  std::vector<double> rest_length_;          // m
+  std::vector<double> critical_elongation_;  // lc, m
+  std::function<double()> alpha_;
+  std::shared_ptr<ActiveForceRecord> record_;
+};
+
+myodem::PluginDescriptor descriptor() {
+  myodem::PluginDescriptor d;
+  d.name = "ActiveFiberLaw";
+  d.summary = "active force/length law of muscle fiber springs (equation 1)";
+  d.doc =
+      "Adds to every spring of a bond family the contractile force "
+      "F = alpha*fmax*(1 - (dl/lc)^2) for -lc <= dl <= lc, 0 otherwise, with "
+      "dl = l - l0 and lc = lc_ratio*l0 (Roux et al., equation 1). F pulls the "
+      "two elements together, on top of the passive spring (BondSpring). "
+      "Springs of one fiber are in series, so fmax is the fiber's peak force. "
+      "alpha is a constant or the name of a published quantity, typically an "
+      "AlphaRamp, read once per step.";
+  d.phases = myodem::kForce;
+  d.params = {
+      myodem::family_param("family", "fiber",
+                           "bond family of the fiber springs"),
+      myodem::real_param("fmax", "0.3", "N",
+                         "peak active force of a fiber (at dl = 0, alpha = 1)"),
+      myodem::real_param("lc_ratio", "0.56", "1",
+                         "lc / l0: the law is zero beyond dl = +-lc"),
+      myodem::quantity_param("alpha", "1", "1",
+                             "activation: a number, or the name of a "
+                             "published quantity (an AlphaRamp's name)",
+                             true),
+  };
+  d.create = [](const Params& p) { return std::make_unique<ActiveFiberLaw>(p); };
+  return d;
+}
+
+}  // namespace
+
+MYODEM_PLUGIN_LIBRARY(activefiberlaw) { registry.add(descriptor()); }

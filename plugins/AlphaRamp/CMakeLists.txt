@@ -1,0 +1,1 @@
+myodem_add_plugin(AlphaRamp SOURCES alpha_ramp.cc)

@@ -1,0 +1,1 @@
+myodem_add_plugin(BondSpring SOURCES bond_spring.cc)

@@ -1,0 +1,231 @@
+// BondSpring: linear axial springs of one bond family, stiffness from a
+// Young's modulus (GranOO convention k = E A / l0), softer in compression.
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "bond_spring_kernel.h"
+#include "myodem/plugin.h"
+
+namespace {
+
+using myodem::Context;
+using myodem::Index;
+using myodem::Model;
+using myodem::Params;
+
+struct BondSpringConfig {
+  std::string family;
+  double young_modulus = 0.0;      // Pa
+  double radius_ratio = 1.0;       // 1
+  double compression_ratio = 1.0;  // 1
+  double damping_ratio = 0.0;      // 1, fraction of critical damping
+};
+
+// bond arrays owned by the plugin, shared with the published quantities so
+// that these outlive the plugin object if the host drops it first
+struct SpringBonds {
+  const Model* model = nullptr;
+  std::vector<Index> first;
+  std::vector<Index> second;
+  std::vector<double> rest_length;  // m
+  std::vector<double> stiffness;    // tension stiffness, N/m
+  std::vector<double> damping;      // N s/m, empty without damping
+  double compression_ratio = 1.0;
+  // after finish() the springs no longer act: their energy leaves the
+  // model's sum and the quantities keep their last values
+  bool active = false;
+  double final_energy = 0.0;
+  double final_max_strain = 0.0;
+
+  std::size_t size() const { return first.size(); }
+
+  double energy() const {
+    const myodem::State& s = model->state();
+    const double* px = s.px.data();
+    const double* py = s.py.data();
+    const double* pz = s.pz.data();
+    double total = 0.0;
+    for (std::size_t b = 0; b < size(); ++b) {
+      const Index i = first[b], j = second[b];
+      const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+      const double elongation =
+          std::sqrt(dx * dx + dy * dy + dz * dz) - rest_length[b];
+      const double k_eff = elongation > 0.0
+                               ? stiffness[b]
+                               : stiffness[b] * compression_ratio;
+      total += 0.5 * k_eff * elongation * elongation;
+    }
+    return total;
+  }
+
+  double max_strain() const {
+    const myodem::State& s = model->state();
+    double largest = 0.0;
+    for (std::size_t b = 0; b < size(); ++b) {
+      const Index i = first[b], j = second[b];
+      const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i],
+                   dz = s.pz[j] - s.pz[i];
+      const double strain =
+          std::abs(std::sqrt(dx * dx + dy * dy + dz * dz) - rest_length[b]) /
+          rest_length[b];
+      largest = std::max(largest, strain);
+    }
+    return largest;
+  }
+};
+
+class BondSpring final : public myodem::Plugin {
+ public:
+  explicit BondSpring(const Params& p) {
+    config_.family = p.text("family");
+    config_.young_modulus = p.positive("young_modulus");
+    config_.radius_ratio = p.positive("radius_ratio");
+    config_.compression_ratio = p.non_negative("compression_ratio");
+    config_.damping_ratio = p.non_negative("damping_ratio");
+  }
+
+  void declare(myodem::Declarations& d) const override {
+    d.publishes(energy_name());
+    d.publishes(max_strain_name());
+  }
+
+  void init(Context& ctx) override {
+    Model& model = ctx.model;
+    if (!model.has_bond_family(config_.family) ||
+        model.find_bond_family(config_.family).size() == 0)
+      throw myodem::Error("BondSpring: bond family '" + config_.family +
+                          "' has no bonds");
+    const myodem::BondFamily& family = model.find_bond_family(config_.family);
+    const myodem::State& s = model.state();
+
+    // copy the family and precompute per-bond stiffness and damping
+    bonds_ = std::make_shared<SpringBonds>();
+    bonds_->model = &model;
+    bonds_->first = family.first;
+    bonds_->second = family.second;
+    bonds_->rest_length = family.rest_length;
+    bonds_->compression_ratio = config_.compression_ratio;
+    const std::size_t n = family.size();
+    bonds_->stiffness.resize(n);
+    if (config_.damping_ratio > 0.0) bonds_->damping.resize(n);
+    for (std::size_t b = 0; b < n; ++b) {
+      const Index i = family.first[b], j = family.second[b];
+      const double rest_length = family.rest_length[b];
+      if (!(rest_length > 0.0))
+        throw myodem::Error("BondSpring: bond " + std::to_string(b) +
+                            " of family '" + config_.family +
+                            "' has a zero rest length");
+      const double mean_radius = 0.5 * (s.radius[i] + s.radius[j]);
+      const double section_radius = config_.radius_ratio * mean_radius;
+      const double area = std::numbers::pi * section_radius * section_radius;
+      const double k = config_.young_modulus * area / rest_length;
+      bonds_->stiffness[b] = k;
+      if (config_.damping_ratio > 0.0) {
+        const double reduced_mass =
+            s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]);
+        bonds_->damping[b] =
+            config_.damping_ratio * 2.0 * std::sqrt(k * reduced_mass);
+      }
+    }
+    bonds_->active = true;
+
+    // energy and strain, computed on demand
+    std::shared_ptr<const SpringBonds> bonds = bonds_;
+    model.add_elastic_energy(
+        [bonds] { return bonds->active ? bonds->energy() : 0.0; });
+    model.publish({energy_name(), "J",
+                   "elastic energy stored in the springs of family '" +
+                       config_.family + "'",
+                   [bonds] {
+                     return bonds->active ? bonds->energy()
+                                          : bonds->final_energy;
+                   }});
+    model.publish({max_strain_name(), "1",
+                   "largest |l - l0| / l0 over the springs of family '" +
+                       config_.family + "'",
+                   [bonds] {
+                     return bonds->active ? bonds->max_strain()
+                                          : bonds->final_max_strain;
+                   }});
+  }
+
+  void force(Context& ctx) override {
+    myodem::State& s = ctx.model.state();
+    const SpringBonds& b = *bonds_;
+    if (b.damping.empty()) {
+      myodem::accumulate_spring_forces(
+          b.size(), b.first.data(), b.second.data(), b.rest_length.data(),
+          b.stiffness.data(), b.compression_ratio, s.px.data(), s.py.data(),
+          s.pz.data(), s.fx.data(), s.fy.data(), s.fz.data());
+    } else {
+      myodem::accumulate_damped_spring_forces(
+          b.size(), b.first.data(), b.second.data(), b.rest_length.data(),
+          b.stiffness.data(), b.damping.data(), b.compression_ratio,
+          s.px.data(), s.py.data(), s.pz.data(), s.vx.data(), s.vy.data(),
+          s.vz.data(), s.fx.data(), s.fy.data(), s.fz.data());
+    }
+  }
+
+  void finish(Context&) override {
+    if (!bonds_ || !bonds_->active) return;
+    bonds_->final_energy = bonds_->energy();
+    bonds_->final_max_strain = bonds_->max_strain();
+    bonds_->active = false;
+  }
+
+  void add_stiffness(const Model&,
+                     std::span<double> k_per_element) const override {
+    // tension stiffness on both ends (the compression branch is softer)
+    const SpringBonds& b = *bonds_;
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      k_per_element[b.first[i]] += b.stiffness[i];
+      k_per_element[b.second[i]] += b.stiffness[i];
+    }
+  }
+
+ private:
+  std::string energy_name() const { return config_.family + ".elastic_energy"; }
+  std::string max_strain_name() const { return config_.family + ".max_strain"; }
+
+  BondSpringConfig config_;
+  std::shared_ptr<SpringBonds> bonds_;
+};
+
+myodem::PluginDescriptor descriptor() {
+  myodem::PluginDescriptor d;
+  d.name = "BondSpring";
+  d.summary = "linear axial springs of one bond family, from a Young's modulus";
+  d.doc =
+      "Applies a spring force along the centre line of every bond of a family. "
+      "The tension stiffness is k = E*A/l0 with A = pi*(radius_ratio*r_mean)^2, "
+      "r_mean the mean radius of the two elements and l0 the rest length (the "
+      "GranOO convention). A shortened spring has stiffness "
+      "compression_ratio*k (muscle fibers use 1e-3, Roux et al. Figure 1b). "
+      "An optional axial dashpot damps the relative velocity along the bond at "
+      "a fraction of its critical damping. Publishes the family's elastic "
+      "energy and largest strain, and adds the energy to the model's "
+      "elastic_energy.";
+  d.phases = myodem::kForce;
+  d.params = {
+      myodem::family_param("family", "", "bond family the springs act on"),
+      myodem::required_real("young_modulus", "Pa",
+                            "Young's modulus E of the bond material"),
+      myodem::real_param("radius_ratio", "1", "1",
+                         "bond section radius / mean element radius"),
+      myodem::real_param("compression_ratio", "1", "1",
+                         "compression stiffness / tension stiffness"),
+      myodem::real_param("damping_ratio", "0", "1",
+                         "axial damping as a fraction of the bond's critical "
+                         "damping 2*sqrt(k*m_i*m_j/(m_i+m_j))"),
+  };
+  d.create = [](const Params& p) { return std::make_unique<BondSpring>(p); };
+  return d;
+}
+
+}  // namespace
+
+MYODEM_PLUGIN_LIBRARY(bondspring) { registry.add(descriptor()); }

@@ -1,0 +1,1 @@
+myodem_add_plugin(BuildFiber SOURCES build_fiber.cc)

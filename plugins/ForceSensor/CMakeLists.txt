@@ -1,0 +1,1 @@
+myodem_add_plugin(ForceSensor SOURCES force_sensor.cc)

@@ -1,0 +1,1 @@
+myodem_add_plugin(IsometricHold SOURCES isometric_hold.cc)

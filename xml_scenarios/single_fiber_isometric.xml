@@ -1,0 +1,54 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  One isometric point of the single-fiber equivalent MTC (paper Figure 3):
+  a fiber (one fiber spring between two fiber elements, 134 mm) with a tendon
+  spring at each end. Step 1: the bottom tendon extremity is fixed, the top
+  one is moved along z to the target global strain in 1 s (smooth profile),
+  then held. Step 2: the fiber is activated by the cosine ramp of equation 2
+  (10 s, as in the paper) while the position is held.
+  F_passive = hold.reaction at the end of 'stretch', F_global at the end of
+  'activate', F_active = F_global - F_passive.
+
+  Run one point with 'myodem run FILE' (set strain with the set option) and
+  the whole curve with 'myodem sweep FILE' (vary strain from -0.7 to 0.7).
+  See xml_scenarios/README.md.
+-->
+<Experiment format="1" name="single_fiber_isometric" out_dir="runs" damping="${damping}">
+  <Param name="strain" value="0.1" unit="1" doc="target global strain (displacement / initial MTC length)"/>
+  <Param name="alpha_max" value="1" unit="1" doc="activation level reached by the ramp"/>
+  <Param name="ramp_duration" value="10" unit="s" doc="duration of the activation ramp (equation 2, dt)"/>
+  <Param name="element_radius" value="0.3e-3" unit="m" doc="sphere radius"/>
+  <Param name="fiber_length" value="0.134" unit="m" doc="rest length of the fiber"/>
+  <Param name="fmax" value="0.3" unit="N" doc="maximal isometric force of a fiber"/>
+  <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
+
+  <Step label="build">
+    <BuildFiber element_radius="${element_radius}" fiber_length="${fiber_length}" fiber_springs="1"/>
+  </Step>
+
+  <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <IsometricHold name="hold" fixed="tendon_bottom" moving="tendon_top" strain="${strain}" stretch_duration="1"/>
+  <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="1.5"/>
+  <ActiveFiberLaw family="fiber" alpha="alpha" fmax="${fmax}" lc_ratio="0.56"/>
+  <ForceSensor file="force.csv" every="20000"
+               quantities="hold.reaction,hold.strain,fiber.strain,alpha,kinetic_energy,elastic_energy,quasi_static"/>
+
+  <Step label="stretch" duration="1.5"/>
+  <Step label="activate" duration="${ramp_duration}+0.5"/>
+
+  <SweepTable>
+    <Column name="fiber_strain" unit="1" quantity="fiber.strain" step="activate"/>
+    <Column name="F_passive" unit="N" quantity="hold.reaction" step="stretch"/>
+    <Column name="F_global" unit="N" quantity="hold.reaction" step="activate"/>
+    <Column name="F_active" unit="N" expression="F_global - F_passive"/>
+    <Column name="quasi_static" unit="1" quantity="quasi_static" step="activate"/>
+  </SweepTable>
+  <!-- equation 1 in fiber strain, with rigid tendons: fiber strain =
+       global strain * (fiber_length + 4 r) / fiber_length -->
+  <SweepPlot file="force_length.png" columns="F_passive,F_global,F_active"
+             title="Single fiber: passive, global and active force (paper Figure 7)"
+             x_label="global strain" y_label="force (N)"
+             reference="${alpha_max}*${fmax}*max(0, 1 - (strain*(${fiber_length}+4*${element_radius})/${fiber_length}/0.56)^2)"
+             reference_label="equation 1 (rigid tendons)"/>
+</Experiment>
