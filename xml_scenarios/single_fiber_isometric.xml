@@ -3,7 +3,7 @@
   One isometric point of the single-fiber equivalent MTC (paper Figure 3):
   a fiber (one fiber spring between two fiber elements, 134 mm) with a tendon
   spring at each end. Step 1: the bottom tendon extremity is fixed, the top
-  one is moved along z to the target global strain in 1 s (smooth profile),
+  one is moved along z to the target global strain in stretch_duration (1 s, smooth profile),
   then held. Step 2: the fiber is activated by the cosine ramp of equation 2
   (10 s, as in the paper) while the position is held.
   F_passive = hold.reaction at the end of 'stretch', F_global at the end of
@@ -20,6 +20,8 @@
   <Param name="element_radius" value="0.3e-3" unit="m" doc="sphere radius"/>
   <Param name="fiber_length" value="0.134" unit="m" doc="rest length of the fiber"/>
   <Param name="fmax" value="0.3" unit="N" doc="maximal isometric force of a fiber"/>
+  <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
+  <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
   <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
 
   <Step label="build">
@@ -28,14 +30,14 @@
 
   <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
   <BondSpring family="tendon" young_modulus="800e6"/>
-  <IsometricHold name="hold" fixed="tendon_bottom" moving="tendon_top" strain="${strain}" stretch_duration="1"/>
-  <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="1.5"/>
+  <IsometricHold name="hold" fixed="tendon_bottom" moving="tendon_top" strain="${strain}" stretch_duration="${stretch_duration}"/>
+  <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="${stretch_duration}+${settle}"/>
   <ActiveFiberLaw family="fiber" alpha="alpha" fmax="${fmax}" lc_ratio="0.56"/>
   <ForceSensor file="force.csv" every="20000"
                quantities="hold.reaction,hold.strain,fiber.strain,alpha,kinetic_energy,elastic_energy,quasi_static"/>
 
-  <Step label="stretch" duration="1.5"/>
-  <Step label="activate" duration="${ramp_duration}+0.5"/>
+  <Step label="stretch" duration="${stretch_duration}+${settle}"/>
+  <Step label="activate" duration="${ramp_duration}+${settle}"/>
 
   <SweepTable>
     <Column name="fiber_strain" unit="1" quantity="fiber.strain" step="activate"/>

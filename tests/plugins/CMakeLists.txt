@@ -1,0 +1,2 @@
+myodem_add_test(test_laws SOURCES test_laws.cc LABELS plugins)
+myodem_add_test(test_contacts SOURCES test_contacts.cc LABELS plugins)

@@ -1,0 +1,124 @@
+// Contact candidates through ODE (nested spaces + Verlet skin) against
+// brute force, and the SphereContact penalty force against k * overlap.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+#include <set>
+
+#include "contacts.h"
+#include "test_support.h"
+
+namespace myodem {
+namespace {
+
+std::set<std::pair<Index, Index>> brute_force(const Model& model, double skin) {
+  std::set<std::uint64_t> bonded;
+  for (const auto& name : model.bond_family_names()) {
+    const auto& f = model.find_bond_family(name);
+    for (std::size_t b = 0; b < f.size(); ++b)
+      bonded.insert((std::uint64_t(std::min(f.first[b], f.second[b])) << 32) | std::max(f.first[b], f.second[b]));
+  }
+  const State& s = model.state();
+  std::set<std::pair<Index, Index>> pairs;
+  for (Index i = 0; i < s.size(); ++i)
+    for (Index j = i + 1; j < s.size(); ++j) {
+      const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+      const double reach = s.radius[i] + s.radius[j] + skin;
+      if (dx * dx + dy * dy + dz * dz < reach * reach && !bonded.count((std::uint64_t(i) << 32) | j))
+        pairs.insert({i, j});
+    }
+  return pairs;
+}
+
+std::set<std::pair<Index, Index>> listed(const OdeContacts& c) {
+  std::set<std::pair<Index, Index>> pairs;
+  for (std::size_t k = 0; k < c.size(); ++k) pairs.insert({c.first()[k], c.second()[k]});
+  return pairs;
+}
+
+// 3000 spheres at random in a box, some bonded
+void random_model(Model& model, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> pos(0.0, 0.02), rad(0.3e-3, 0.5e-3);
+  const auto mat = model.material("m", 1000.0);
+  for (int i = 0; i < 3000; ++i) model.add_sphere(pos(rng), pos(rng), pos(rng), rad(rng), mat);
+  for (Index i = 0; i + 1 < 3000; i += 7) model.add_bond("b", i, i + 1);
+}
+
+TEST(OdeContacts, CandidatesEqualBruteForceAndExcludeBonds) {
+  std::mt19937_64 rng(42);
+  Model model;
+  random_model(model, rng);
+  OdeContacts contacts(32);
+  const double skin = 0.2e-3;
+  contacts.require(skin);
+  contacts.refresh(model);
+  const auto expected = brute_force(model, skin);
+  ASSERT_GT(expected.size(), 100u);
+  EXPECT_EQ(listed(contacts), expected);
+  EXPECT_GT(contacts.collide_calls(), 0u);
+}
+
+TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
+  std::mt19937_64 rng(7);
+  Model model;
+  random_model(model, rng);
+  OdeContacts contacts(32);
+  const double skin = 0.2e-3;
+  contacts.require(skin);
+  contacts.update(model);
+  EXPECT_EQ(contacts.refreshes(), 1u);
+  // moving every element by less than skin/2: no refresh, and every pair
+  // in contact now is still in the list
+  State& s = model.state();
+  std::uniform_real_distribution<double> small(-0.28 * skin, 0.28 * skin);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    s.px[i] += small(rng) / std::sqrt(3.0);
+    s.py[i] += small(rng) / std::sqrt(3.0);
+    s.pz[i] += small(rng) / std::sqrt(3.0);
+  }
+  contacts.update(model);
+  EXPECT_EQ(contacts.refreshes(), 1u);
+  const auto listed_now = listed(contacts);
+  for (const auto& pair : brute_force(model, 0.0)) EXPECT_TRUE(listed_now.count(pair)) << pair.first << "-" << pair.second;
+  // one element moved by more than skin/2: refresh
+  s.px[0] += 0.6 * skin;
+  contacts.update(model);
+  EXPECT_EQ(contacts.refreshes(), 2u);
+  EXPECT_EQ(listed(contacts), brute_force(model, skin));
+}
+
+TEST(SphereContact, PenaltyForceIsStiffnessTimesOverlap) {
+  // validate the plugin through an experiment, then drive it on two spheres
+  test::TempDir dir{"contact"};
+  const auto file = dir / "contact.xml";
+  test::write_text(file, R"(<Experiment format="1">
+  <Step label="build"><BuildLattice nx="2" ny="1" nz="1" spacing="1e-3"/></Step>
+  <SphereContact stiffness="500" skin="1e-4"/>
+  <Step label="run" duration="1e-6" time_step="1e-7"/>
+</Experiment>)");
+  auto experiment = load_experiment(file, {}, test::registry());
+  PluginInstance* contact = nullptr;
+  for (auto& inst : experiment->instances)
+    if (inst->name() == "SphereContact") contact = inst.get();
+  ASSERT_NE(contact, nullptr);
+  Model model;
+  const auto mat = model.material("m", 1000.0);
+  const double r = 0.5e-3, overlap = 0.05e-3;
+  model.add_sphere(0, 0, 0, r, mat);
+  model.add_sphere(2 * r - overlap, 0, 0, r, mat);
+  model.add_sphere(0, 0, 5 * r, r, mat);  // touches nothing
+  OdeContacts contacts;
+  Context ctx{model, contacts};
+  contact->plugin->init(ctx);
+  contacts.refresh(model);
+  contact->plugin->force(ctx);
+  const State& s = model.state();
+  EXPECT_NEAR(s.fx[0], -500 * overlap, 1e-12);
+  EXPECT_NEAR(s.fx[1], 500 * overlap, 1e-12);
+  EXPECT_EQ(s.fx[2], 0.0);
+  EXPECT_NEAR(model.quantity("contact.elastic_energy").value(), 0.5 * 500 * overlap * overlap, 1e-15);
+}
+
+}  // namespace
+}  // namespace myodem

@@ -1,0 +1,130 @@
+// Equations 1 and 2 against their closed forms, as functions and through
+// the plugins' own kernels.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "ActiveFiberLaw/active_fiber_law.h"
+#include "AlphaRamp/alpha_ramp.h"
+#include "contacts.h"
+#include "test_support.h"
+
+namespace myodem {
+namespace {
+
+// equation 1, written out independently
+double equation1(double alpha, double fmax, double dl, double l0) {
+  const double lc = 0.56 * l0;
+  if (dl < -lc || dl > lc) return 0.0;
+  return alpha * fmax * (1.0 - (dl / lc) * (dl / lc));
+}
+
+// equation 2, clamped past dt
+double equation2(double t, double alpha_max, double dt) {
+  if (t < 0) return 0.0;
+  if (t > dt) return alpha_max;
+  return alpha_max * 0.5 * (1.0 - std::cos(M_PI * t / dt));
+}
+
+void expect_relative(double expected, double actual, double tolerance) {
+  if (expected == 0.0) EXPECT_EQ(actual, 0.0);
+  else EXPECT_LE(std::fabs(actual - expected), tolerance * std::fabs(expected)) << expected << " vs " << actual;
+}
+
+TEST(Equation1, ActiveForceMatchesClosedForm) {
+  const double l0 = 0.134, lc = 0.56 * l0;
+  for (double alpha : {0.25, 0.5, 0.75, 1.0})
+    for (int k = -120; k <= 120; ++k) {
+      const double dl = lc * k / 100.0;
+      expect_relative(equation1(alpha, 0.3, dl, l0), active_force(alpha, 0.3, dl, lc), 1e-12);
+    }
+  // the peak at dl = 0 and zero at +-lc and beyond
+  EXPECT_DOUBLE_EQ(active_force(1.0, 0.3, 0.0, lc), 0.3);
+  EXPECT_NEAR(active_force(1.0, 0.3, lc, lc), 0.0, 1e-15);
+  EXPECT_EQ(active_force(1.0, 0.3, 1.01 * lc, lc), 0.0);
+  EXPECT_EQ(active_force(1.0, 0.3, -1.01 * lc, lc), 0.0);
+}
+
+TEST(Equation2, AlphaRampMatchesClosedFormAndStaysAtMaxAfterDt) {
+  const double dt = 10.0;
+  for (double alpha_max : {0.25, 0.5, 0.75, 1.0})
+    for (int k = 0; k <= 150; ++k) {
+      const double t = dt * k / 100.0;
+      expect_relative(equation2(t, alpha_max, dt), alpha_ramp(t, alpha_max, dt), 1e-12);
+    }
+  // the raw formula falls back to 0 at 2 dt; the ramp must not
+  EXPECT_DOUBLE_EQ(alpha_ramp(2.0 * dt, 1.0, dt), 1.0);
+  EXPECT_DOUBLE_EQ(alpha_ramp(1.5 * dt, 0.5, dt), 0.5);
+  EXPECT_DOUBLE_EQ(alpha_ramp(0.5 * dt, 1.0, dt), 0.5);
+  EXPECT_EQ(alpha_ramp(0.0, 1.0, dt), 0.0);
+}
+
+// The plugins themselves, run through the host on the single fiber: the
+// force the ActiveFiberLaw kernel applies, and alpha as AlphaRamp publishes it.
+class PluginKernels : public ::testing::Test {
+ protected:
+  test::TempDir dir{"laws"};
+};
+
+TEST_F(PluginKernels, ActiveFiberLawAppliesEquation1OnEachFiberSpring) {
+  auto run = test::run_experiment(test::scenario("single_fiber_isometric.xml"),
+                                  {{"strain", "0"}, {"stretch_duration", "0.001"}, {"settle", "0.001"},
+                                   {"ramp_duration", "0.001"}, {"alpha_max", "0.75"}},
+                                  dir / "run");
+  ASSERT_EQ(run.record().status, "completed") << run.record().message;
+  Model& model = run.model();
+  PluginInstance* law = nullptr;
+  for (auto& inst : run.experiment->instances)
+    if (inst->name() == "ActiveFiberLaw") law = inst.get();
+  ASSERT_NE(law, nullptr);
+  const BondFamily& fiber = model.find_bond_family("fiber");
+  ASSERT_EQ(fiber.size(), 1u);
+  const Index a = fiber.first[0], b = fiber.second[0];
+  const double l0 = fiber.rest_length[0];
+  OdeContacts contacts;
+  Context ctx{model, contacts};
+  State& s = model.state();
+  for (double strain : {-0.6, -0.3, 0.0, 0.2, 0.5, 0.6}) {
+    // place b along the bond direction at l0*(1+strain) from a
+    s.px[b] = s.px[a];
+    s.py[b] = s.py[a];
+    s.pz[b] = s.pz[a] + l0 * (1.0 + strain);
+    std::fill(s.fx.begin(), s.fx.end(), 0.0);
+    std::fill(s.fy.begin(), s.fy.end(), 0.0);
+    std::fill(s.fz.begin(), s.fz.end(), 0.0);
+    law->plugin->force(ctx);
+    const double expected = equation1(0.75, 0.3, l0 * strain, l0);
+    // contractile: pulls a up (towards b) and b down
+    expect_relative(expected, s.fz[a], 1e-12);
+    expect_relative(-expected, s.fz[b], 1e-12);
+    EXPECT_EQ(s.fx[a], 0.0);
+  }
+}
+
+TEST_F(PluginKernels, AlphaRampPublishesEquation2) {
+  auto run = test::run_experiment(test::scenario("single_fiber_isometric.xml"),
+                                  {{"strain", "0"}, {"stretch_duration", "0.001"}, {"settle", "0.001"},
+                                   {"ramp_duration", "0.004"}, {"alpha_max", "0.5"}},
+                                  dir / "run");
+  ASSERT_EQ(run.record().status, "completed") << run.record().message;
+  // alpha at the end of each step: 0 after the stretch (ramp not begun),
+  // alpha_max at the end (past dt)
+  EXPECT_EQ(run.final("stretch", "alpha"), 0.0);
+  EXPECT_DOUBLE_EQ(run.final("activate", "alpha"), 0.5);
+  // and along the ramp, through the plugin's begin_step
+  PluginInstance* ramp = nullptr;
+  for (auto& inst : run.experiment->instances)
+    if (inst->name() == "AlphaRamp") ramp = inst.get();
+  ASSERT_NE(ramp, nullptr);
+  OdeContacts contacts;
+  Context ctx{run.model(), contacts};
+  const double start = 0.002;
+  for (int k = 0; k <= 20; ++k) {
+    ctx.time = start + 0.004 * k / 10.0;
+    ramp->plugin->begin_step(ctx);
+    expect_relative(equation2(ctx.time - start, 0.5, 0.004), run.model().quantity("alpha").value(), 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace myodem

@@ -1,0 +1,1 @@
+myodem_add_test(test_single_fiber SOURCES test_single_fiber.cc LABELS scenarios)

@@ -1,0 +1,185 @@
+// The single-fiber equivalent MTC (paper Figure 3 and 7) against closed
+// forms, at a coarse resolution (short ramps: the model is quasi-static at
+// these time scales, which each test checks through quasi_static).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "test_support.h"
+
+namespace myodem {
+namespace {
+
+constexpr double kFmax = 0.3;          // N
+constexpr double kFiberE = 37.44e3;    // Pa
+constexpr double kTendonE = 800e6;     // Pa
+constexpr double kRadius = 0.3e-3;     // m
+
+double equation1(double alpha, double fiber_strain) {
+  const double x = fiber_strain / 0.56;
+  return std::fabs(x) <= 1 ? alpha * kFmax * (1 - x * x) : 0.0;
+}
+
+// short protocol: stretch 50 ms, settle 20 ms, ramp 100 ms, settle 20 ms
+std::map<std::string, std::string> coarse(double strain, double alpha = 1.0) {
+  return {{"strain", std::to_string(strain)}, {"alpha_max", std::to_string(alpha)},
+          {"stretch_duration", "0.05"},       {"settle", "0.02"},
+          {"ramp_duration", "0.1"}};
+}
+
+struct Point {
+  double global_strain, fiber_strain, passive, global, active, quasi_static;
+};
+
+Point run_point(const test::TempDir& dir, double strain, double alpha = 1.0,
+                const std::map<std::string, std::string>& extra = {}) {
+  auto overrides = coarse(strain, alpha);
+  for (const auto& [k, v] : extra) overrides[k] = v;
+  auto run = test::run_experiment(test::scenario("single_fiber_isometric.xml"), overrides,
+                                  dir / ("p" + std::to_string(strain) + "_" + std::to_string(alpha)));
+  EXPECT_EQ(run.record().status, "completed") << run.record().message;
+  Point p;
+  p.global_strain = strain;
+  p.fiber_strain = run.final("activate", "fiber.strain");
+  p.passive = run.final("stretch", "hold.reaction");
+  p.global = run.final("activate", "hold.reaction");
+  p.active = p.global - p.passive;
+  p.quasi_static = run.final("activate", "quasi_static");
+  return p;
+}
+
+// A chain tendon-fiber-tendon (2 tendon springs each side, 3 fiber springs)
+// held stretched: one force F in every spring; elongations F/K.
+TEST(SingleFiber, SeriesChainCarriesOneForceWithElongationsFOverK) {
+  test::TempDir dir{"chain"};
+  const auto file = dir / "chain.xml";
+  test::write_text(file, R"(<Experiment format="1" damping="2000">
+  <Step label="build">
+    <BuildFiber element_radius="0.3e-3" fiber_length="0.134" fiber_springs="3" tendon_springs="2"/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="0.05" stretch_duration="0.05"/>
+  <Step label="hold" duration="0.1"/>
+</Experiment>)");
+  auto run = test::run_experiment(file, {}, dir / "run");
+  ASSERT_EQ(run.record().status, "completed") << run.record().message;
+  const State& s = run.model().state();
+  auto force_of = [&](const BondFamily& f, std::size_t b, double E, double* elongation, double* stiffness) {
+    const Index i = f.first[b], j = f.second[b];
+    const double l = std::hypot(s.px[j] - s.px[i], s.py[j] - s.py[i], s.pz[j] - s.pz[i]);
+    const double r = 0.5 * (s.radius[i] + s.radius[j]);
+    *stiffness = E * M_PI * r * r / f.rest_length[b];  // k = E A / l0
+    *elongation = l - f.rest_length[b];
+    return *stiffness * *elongation;
+  };
+  const double F = run.final("hold", "hold.reaction");
+  ASSERT_GT(F, 0.0);
+  const auto& fiber = run.model().find_bond_family("fiber");
+  const auto& tendon = run.model().find_bond_family("tendon");
+  ASSERT_EQ(fiber.size(), 3u);
+  ASSERT_EQ(tendon.size(), 4u);
+  for (std::size_t b = 0; b < fiber.size(); ++b) {
+    double dl, k;
+    EXPECT_NEAR(force_of(fiber, b, kFiberE, &dl, &k), F, 1e-6 * F);
+    EXPECT_NEAR(dl, F / k, 1e-6 * F / k);  // fiber elongation F / K_f
+  }
+  for (std::size_t b = 0; b < tendon.size(); ++b) {
+    double dl, k;
+    EXPECT_NEAR(force_of(tendon, b, kTendonE, &dl, &k), F, 1e-6 * F);
+    EXPECT_NEAR(dl, F / k, 1e-6 * F / k);  // tendon elongation F / K_t
+  }
+  EXPECT_LT(run.final("hold", "quasi_static"), 1e-12);
+}
+
+// The single-fiber active curve against equation 1 in fiber strain.
+TEST(SingleFiber, ActiveCurveFollowsEquation1InFiberStrain) {
+  test::TempDir dir{"curve"};
+  const double step = 0.05;
+  std::vector<Point> points;
+  for (int k = -14; k <= 14; ++k) points.push_back(run_point(dir, k * step));
+  double peak = 0, sum2 = 0;
+  for (const auto& p : points) {
+    peak = std::max(peak, p.active);
+    const double e = p.active - equation1(1.0, p.fiber_strain);
+    sum2 += e * e;
+    EXPECT_LT(p.quasi_static, 1e-6) << "strain " << p.global_strain;
+  }
+  const double rmse = std::sqrt(sum2 / points.size());
+  EXPECT_NEAR(peak, kFmax, 0.01 * kFmax);  // peak within 1% of 0.3 N
+  EXPECT_LT(rmse, 0.02 * kFmax);           // RMSE within 2% of Fmax
+  // zero-force strain (in fiber strain), on both sides, within one grid
+  // step of lc/l0 = 0.56: the first grid point from the centre where the
+  // active force has vanished
+  auto zero_strain = [&](int direction) {
+    const std::size_t centre = points.size() / 2;
+    for (std::size_t k = centre; k < points.size() && k != size_t(-1); k += direction)
+      if (points[k].active < 1e-3 * kFmax) return std::fabs(points[k].fiber_strain);
+    return 1e9;
+  };
+  EXPECT_NEAR(zero_strain(+1), 0.56, step);
+  EXPECT_NEAR(zero_strain(-1), 0.56, step);
+  // the passive force is the fiber spring's: tension on the right only
+  EXPECT_GT(points.back().passive, 0.0);
+  EXPECT_LT(std::fabs(points.front().passive), 1e-3 * points.back().passive * 10);
+}
+
+TEST(SingleFiber, ActivationLevelScalesThePeak) {
+  test::TempDir dir{"alpha"};
+  const Point full = run_point(dir, 0.0, 1.0);
+  for (double alpha : {0.25, 0.5, 0.75}) {
+    const Point p = run_point(dir, 0.0, alpha);
+    EXPECT_NEAR(p.active / full.active, alpha, 0.02 * alpha) << "alpha " << alpha;
+  }
+}
+
+// Several fiber springs in series: uniform on the ascending limb (stable),
+// localised on the descending limb (the uniform state is unstable there:
+// dF/d(dl) = k - 2 alpha Fmax dl / lc^2 < 0), MODEL.md.
+std::vector<double> spring_strains(test::Run& run) {
+  const State& s = run.model().state();
+  const auto& f = run.model().find_bond_family("fiber");
+  std::vector<double> strains;
+  for (std::size_t b = 0; b < f.size(); ++b) {
+    const Index i = f.first[b], j = f.second[b];
+    const double l = std::hypot(s.px[j] - s.px[i], s.py[j] - s.py[i], s.pz[j] - s.pz[i]);
+    strains.push_back(l / f.rest_length[b] - 1.0);
+  }
+  return strains;
+}
+
+TEST(SingleFiber, SeveralSpringsUniformOnAscendingLimbLocaliseOnDescendingLimb) {
+  test::TempDir dir{"series"};
+  auto run_series = [&](double strain) {
+    auto overrides = coarse(strain);
+    auto run = test::run_experiment(test::scenario("single_fiber_isometric_series.xml"), overrides,
+                                    dir / ("s" + std::to_string(strain)));
+    EXPECT_EQ(run.record().status, "completed") << run.record().message;
+    return run;
+  };
+  {
+    auto run = run_series(-0.2);
+    const auto strains = spring_strains(run);
+    ASSERT_EQ(strains.size(), 8u);
+    const auto [lo, hi] = std::minmax_element(strains.begin(), strains.end());
+    EXPECT_LT(*hi - *lo, 1e-6) << "ascending limb: uniform";
+    const double mean = std::accumulate(strains.begin(), strains.end(), 0.0) / strains.size();
+    const double F = run.final("activate", "hold.reaction") - run.final("stretch", "hold.reaction");
+    EXPECT_NEAR(F, equation1(1.0, mean), 0.01 * kFmax) << "on the parabola";
+  }
+  {
+    auto run = run_series(0.3);
+    const auto strains = spring_strains(run);
+    const auto [lo, hi] = std::minmax_element(strains.begin(), strains.end());
+    EXPECT_GT(*hi - *lo, 0.2) << "descending limb: some springs overstretch, others shorten";
+    EXPECT_GT(*hi, 0.56) << "an overstretched spring past lc carries no active force";
+    const double mean = std::accumulate(strains.begin(), strains.end(), 0.0) / strains.size();
+    const double F = run.final("activate", "hold.reaction") - run.final("stretch", "hold.reaction");
+    EXPECT_GT(std::fabs(F - equation1(1.0, mean)), 0.05 * kFmax) << "the force leaves the parabola";
+  }
+}
+
+}  // namespace
+}  // namespace myodem

@@ -1,0 +1,82 @@
+#include "test_support.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace myodem::test {
+
+namespace fs = std::filesystem;
+
+PluginRegistry& registry() {
+  static PluginRegistry* r = [] {
+    auto* reg = new PluginRegistry;
+    reg->load_default();
+    return reg;
+  }();
+  return *r;
+}
+
+TempDir::TempDir(const std::string& hint) {
+  static std::atomic<int> counter{0};
+  const fs::path root = fs::path(MYODEM_TEST_BINARY_DIR) / "test_scratch";
+  fs::create_directories(root);
+  path_ = root / (hint + "-" + std::to_string(getpid()) + "-" + std::to_string(counter++));
+  fs::remove_all(path_);
+  fs::create_directories(path_);
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  if (!std::getenv("MYODEM_KEEP_TEST_FILES")) fs::remove_all(path_, ec);
+}
+
+void write_text(const fs::path& file, const std::string& text) {
+  if (file.has_parent_path()) fs::create_directories(file.parent_path());
+  std::ofstream out(file);
+  out << text;
+}
+
+std::string read_text(const fs::path& file) {
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+fs::path scenario(const std::string& name) { return fs::path(MYODEM_TEST_SOURCE_DIR) / "xml_scenarios" / name; }
+
+double Run::final(const std::string& label, const std::string& quantity) const {
+  for (const auto& s : record().steps)
+    if (s.label == label) return s.quantities.at(quantity);
+  throw Error("no step " + label);
+}
+
+Run run_experiment(const fs::path& file, const std::map<std::string, std::string>& overrides, const fs::path& run_dir) {
+  Run run;
+  run.experiment = load_experiment(file, overrides, registry());
+  fs::create_directories(run_dir);
+  RunOptions options;
+  options.run_dir = run_dir;
+  options.progress = nullptr;
+  run.simulation = std::make_unique<Simulation>(*run.experiment, options);
+  run.simulation->run();
+  return run;
+}
+
+int run_myodem(const std::string& args, std::string* output) {
+  const std::string command = std::string("'") + MYODEM_TEST_EXECUTABLE + "' " + args + " 2>&1";
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return -1;
+  std::string text;
+  char buffer[4096];
+  while (std::size_t n = fread(buffer, 1, sizeof buffer, pipe)) text.append(buffer, n);
+  const int status = pclose(pipe);
+  if (output) *output = text;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace myodem::test

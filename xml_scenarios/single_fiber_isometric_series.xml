@@ -1,0 +1,51 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  The single-fiber protocol with several fiber springs in series (default 8),
+  their elements displaced at random by 1e-4 of a spring length. On the
+  ascending limb of equation 1 (fiber shorter than l0) the chain stays
+  uniform; on the descending limb the uniform state is unstable and the
+  chain localises: some springs overstretch past lc, the others shorten
+  (MODEL.md), and the measured force leaves the parabola.
+-->
+<Experiment format="1" name="single_fiber_isometric_series" out_dir="runs" damping="${damping}">
+  <Param name="strain" value="0.1" unit="1" doc="target global strain (displacement / initial MTC length)"/>
+  <Param name="alpha_max" value="1" unit="1" doc="activation level reached by the ramp"/>
+  <Param name="ramp_duration" value="10" unit="s" doc="duration of the activation ramp (equation 2, dt)"/>
+  <Param name="element_radius" value="0.3e-3" unit="m" doc="sphere radius"/>
+  <Param name="fiber_length" value="0.134" unit="m" doc="rest length of the fiber"/>
+  <Param name="fmax" value="0.3" unit="N" doc="maximal isometric force of a fiber"/>
+  <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
+  <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
+  <Param name="fiber_springs" value="8" unit="1" doc="fiber springs in series"/>
+  <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
+
+  <Step label="build">
+    <BuildFiber element_radius="${element_radius}" fiber_length="${fiber_length}" fiber_springs="${fiber_springs}" position_jitter="1e-4"/>
+  </Step>
+
+  <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <IsometricHold name="hold" fixed="tendon_bottom" moving="tendon_top" strain="${strain}" stretch_duration="${stretch_duration}"/>
+  <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="${stretch_duration}+${settle}"/>
+  <ActiveFiberLaw family="fiber" alpha="alpha" fmax="${fmax}" lc_ratio="0.56"/>
+  <ForceSensor file="force.csv" every="20000"
+               quantities="hold.reaction,hold.strain,fiber.strain,alpha,kinetic_energy,elastic_energy,quasi_static"/>
+
+  <Step label="stretch" duration="${stretch_duration}+${settle}"/>
+  <Step label="activate" duration="${ramp_duration}+${settle}"/>
+
+  <SweepTable>
+    <Column name="fiber_strain" unit="1" quantity="fiber.strain" step="activate"/>
+    <Column name="F_passive" unit="N" quantity="hold.reaction" step="stretch"/>
+    <Column name="F_global" unit="N" quantity="hold.reaction" step="activate"/>
+    <Column name="F_active" unit="N" expression="F_global - F_passive"/>
+    <Column name="quasi_static" unit="1" quantity="quasi_static" step="activate"/>
+  </SweepTable>
+  <!-- equation 1 in fiber strain, with rigid tendons: fiber strain =
+       global strain * (fiber_length + 4 r) / fiber_length -->
+  <SweepPlot file="force_length.png" columns="F_passive,F_global,F_active"
+             title="Fiber of ${fiber_springs} springs in series: localisation on the descending limb"
+             x_label="global strain" y_label="force (N)"
+             reference="${alpha_max}*${fmax}*max(0, 1 - (strain*(${fiber_length}+4*${element_radius})/${fiber_length}/0.56)^2)"
+             reference_label="equation 1 (rigid tendons)"/>
+</Experiment>
