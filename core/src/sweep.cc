@@ -196,6 +196,7 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
                                      result.folder / "logs" / (name + ".log")),
                          k});
     }
+    show(false);
     int status = 0;
     const pid_t pid = waitpid(-1, &status, 0);
     if (pid < 0) break;
@@ -210,7 +211,6 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
     }
     ++finished;
     running.erase(it);
-    show(false);
   }
   show(true);
   for (const auto& f : failures) std::printf("  point failed: %s\n", f.c_str());
