@@ -8,6 +8,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 
@@ -344,8 +346,14 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   if (!xml.doc || !first_error.second.empty())
     reader.fail(first_error.first, "", "", "not well-formed XML: " +
                 (first_error.second.empty() ? std::string("cannot parse") : first_error.second));
-  if (xml.doc->intSubset || xml.doc->extSubset)
-    reader.fail(1, "", "", "a DOCTYPE is not allowed in an experiment file (no DTDs, no entities)");
+  if (xml.doc->intSubset || xml.doc->extSubset) {
+    // libxml2 keeps no line for the DTD: find it in the text
+    std::ifstream in(file);
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto at = text.find("<!DOCTYPE");
+    const int line = at == std::string::npos ? 1 : 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
+    reader.fail(line, "", "", "a DOCTYPE is not allowed in an experiment file (no DTDs, no entities)");
+  }
   xmlNode* root = xmlDocGetRootElement(xml.doc);
   if (!root || node_name(root) != "Experiment")
     reader.fail(root ? xmlGetLineNo(root) : 1, root ? node_name(root) : "", "",

@@ -34,7 +34,7 @@ void write_attribute(std::ostringstream& out, const ParamSpec& spec) {
     out << "        <xs:simpleType><xs:union><xs:simpleType><xs:restriction base=\"xs:string\">\n";
     for (const auto& c : spec.choices) out << "          <xs:enumeration value=\"" << escape(c) << "\"/>\n";
     out << "        </xs:restriction></xs:simpleType><xs:simpleType><xs:restriction base=\"xs:string\">"
-           "<xs:pattern value=\".*\\$\\{.*\\}.*\"/></xs:restriction></xs:simpleType></xs:union></xs:simpleType>\n";
+           "<xs:pattern value=\".*$\\{.*\\}.*\"/></xs:restriction></xs:simpleType></xs:union></xs:simpleType>\n";
   }
   out << "      </xs:attribute>\n";
 }

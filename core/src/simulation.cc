@@ -237,7 +237,12 @@ void Simulation::run_time_step(std::size_t index) {
     lap(HostPhase::kIntegrate);
     for (Plugin* p : end) p->end_of_step(context_);
     lap(HostPhase::kEndOfStep);
-    if ((context_.step % experiment_.check_every) == 0 || n + 1 == nsteps) check_state(step);
+    // every check_every steps, at the last one, and early on at steps
+    // 1, 2, 4, 8, ... (a far too large time step shows at once)
+    const std::uint64_t done = context_.step;
+    if (done % experiment_.check_every == 0 || n + 1 == nsteps ||
+        (done < static_cast<std::uint64_t>(experiment_.check_every) && (done & (done - 1)) == 0))
+      check_state(step);
     lap(HostPhase::kChecks);
     progress_.tick(n + 1, context_.time);
     if (context_.stop_requested) break;

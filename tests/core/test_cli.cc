@@ -1,0 +1,136 @@
+// The myodem command: plugins, describe, schema.
+#include <gtest/gtest.h>
+
+#include <libxml/parser.h>
+#include <libxml/xmlerror.h>
+#include <libxml/xmlschemas.h>
+
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "test_support.h"
+
+namespace myodem {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::vector<std::string> kBuiltins = {"BuildFiber",    "BuildLattice", "BondSpring",  "ActiveFiberLaw",
+                                            "AlphaRamp",     "IsometricHold", "ForceSensor", "SphereContact"};
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) lines.push_back(line);
+  return lines;
+}
+
+TEST(Cli, PluginsListsEveryBuiltinWithASummary) {
+  std::string output;
+  ASSERT_EQ(test::run_myodem("plugins", &output), 0) << output;
+  const auto lines = lines_of(output);
+  for (const auto& name : kBuiltins) {
+    SCOPED_TRACE(name);
+    int found = 0;
+    for (const auto& line : lines) {
+      if (line.rfind(name + " ", 0) != 0) continue;
+      ++found;
+      const auto summary = line.find_first_not_of(' ', name.size());
+      ASSERT_NE(summary, std::string::npos) << "no summary: " << line;
+      EXPECT_GE(line.size() - summary, 10u) << "summary too short: " << line;
+      // the summary is the descriptor's
+      EXPECT_EQ(line.substr(summary), test::registry().find(name)->summary);
+    }
+    EXPECT_EQ(found, 1) << output;
+  }
+  EXPECT_GE(lines.size(), kBuiltins.size());
+  // the test plugins are not on the default search path
+  EXPECT_EQ(output.find("ConstantForce"), std::string::npos) << output;
+}
+
+TEST(Cli, DescribeBondSpring) {
+  std::string output;
+  ASSERT_EQ(test::run_myodem("describe BondSpring", &output), 0) << output;
+  EXPECT_EQ(output.rfind("BondSpring", 0), 0u) << output;
+  bool found = false;
+  for (const auto& line : lines_of(output)) {
+    if (line.find("young_modulus") == std::string::npos || line.find("required") == std::string::npos) continue;
+    found = true;
+    EXPECT_NE(line.find("[Pa]"), std::string::npos) << line;
+    EXPECT_NE(line.find("real"), std::string::npos) << line;
+  }
+  EXPECT_TRUE(found) << "no 'young_modulus ... [Pa] required' line:\n" << output;
+  // every parameter of the table is described
+  for (const auto& spec : test::registry().find("BondSpring")->params)
+    EXPECT_NE(output.find(spec.name), std::string::npos) << spec.name;
+  EXPECT_NE(output.find("default: 1"), std::string::npos) << output;
+  EXPECT_NE(output.find("BondSpring.so"), std::string::npos) << output;
+}
+
+TEST(Cli, DescribeUnknownPluginFails) {
+  std::string output;
+  EXPECT_EQ(test::run_myodem("describe Nope", &output), 2) << output;
+  EXPECT_NE(output.find("no plugin 'Nope'"), std::string::npos) << output;
+  EXPECT_NE(output.find("myodem plugins"), std::string::npos) << output;
+  // a near miss gets the nearest name
+  EXPECT_EQ(test::run_myodem("describe BondSprng", &output), 2) << output;
+  EXPECT_NE(output.find("did you mean 'BondSpring'"), std::string::npos) << output;
+}
+
+void collect_errors(void* user, const xmlError* error) {
+  if (!error || !error->message) return;
+  auto* out = static_cast<std::string*>(user);
+  *out += (error->file ? std::string(error->file) : std::string("?")) + ":" + std::to_string(error->line) + ": " +
+          error->message;
+}
+
+TEST(Cli, SchemaParsesAndValidatesTheScenario) {
+  test::TempDir tmp("schema");
+  const fs::path xsd = tmp / "myodem.xsd";
+  std::string output;
+  ASSERT_EQ(test::run_myodem("schema -o '" + xsd.string() + "'", &output), 0) << output;
+  ASSERT_TRUE(fs::exists(xsd)) << output;
+  const std::string text = test::read_text(xsd);
+  for (const auto& name : kBuiltins)
+    EXPECT_NE(text.find("<xs:element name=\"" + name + "\""), std::string::npos) << name;
+
+  std::string errors;
+  xmlSetStructuredErrorFunc(&errors, reinterpret_cast<xmlStructuredErrorFunc>(collect_errors));
+  xmlSchemaParserCtxtPtr parser = xmlSchemaNewParserCtxt(xsd.c_str());
+  ASSERT_NE(parser, nullptr);
+  xmlSchemaSetParserStructuredErrors(parser, reinterpret_cast<xmlStructuredErrorFunc>(collect_errors), &errors);
+  xmlSchemaPtr schema = xmlSchemaParse(parser);
+  xmlSchemaFreeParserCtxt(parser);
+  if (!schema) {
+    xmlSetStructuredErrorFunc(nullptr, nullptr);
+    FAIL() << "the generated XSD does not parse:\n" << errors;
+  }
+
+  const fs::path scenario = test::scenario("single_fiber_isometric.xml");
+  xmlDocPtr doc = xmlReadFile(scenario.c_str(), nullptr, XML_PARSE_NONET);
+  ASSERT_NE(doc, nullptr) << errors;
+  xmlSchemaValidCtxtPtr valid = xmlSchemaNewValidCtxt(schema);
+  xmlSchemaSetValidStructuredErrors(valid, reinterpret_cast<xmlStructuredErrorFunc>(collect_errors), &errors);
+  const int result = xmlSchemaValidateDoc(valid, doc);
+  EXPECT_EQ(result, 0) << scenario << " does not validate:\n" << errors;
+
+  // and the schema is not vacuous: an unknown element is refused
+  const std::string bad_text = "<Experiment format=\"1\"><BondSprin family=\"fiber\"/></Experiment>";
+  xmlDocPtr bad = xmlReadMemory(bad_text.data(), static_cast<int>(bad_text.size()), "bad.xml", nullptr,
+                                XML_PARSE_NONET);
+  ASSERT_NE(bad, nullptr);
+  errors.clear();
+  EXPECT_NE(xmlSchemaValidateDoc(valid, bad), 0);
+  xmlFreeDoc(bad);
+
+  xmlSetStructuredErrorFunc(nullptr, nullptr);
+  xmlSchemaFreeValidCtxt(valid);
+  xmlFreeDoc(doc);
+  xmlSchemaFree(schema);
+}
+
+}  // namespace
+}  // namespace myodem

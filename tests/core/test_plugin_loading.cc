@@ -1,0 +1,270 @@
+// The plugin loader: every way a plugin library can be wrong gives an Error
+// naming the file and the reason; a good plugin found through
+// <Experiment plugin_path> or MYODEM_PLUGIN_PATH is used like a built-in one.
+// The libraries are built by tests/test_plugins/ into
+// MYODEM_TEST_PLUGIN_ROOT/<case>/. Every test uses a fresh PluginRegistry.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "test_support.h"
+
+namespace myodem {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kRoot = MYODEM_TEST_PLUGIN_ROOT;
+
+std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// The message of the Error `f` throws ("" and a test failure if none).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not a myodem::Error: " << e.what();
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return "";
+}
+
+bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// Sets an environment variable for the life of the object.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const std::string& value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    setenv(name, value.c_str(), 1);
+  }
+  ~ScopedEnv() {
+    if (old_) setenv(name_, old_->c_str(), 1);
+    else unsetenv(name_);
+  }
+
+ private:
+  const char* name_;
+  std::optional<std::string> old_;
+};
+
+TEST(PluginLoading, MissingLibraryFile) {
+  PluginRegistry registry;
+  const fs::path file = kRoot / "no_such_case" / "Missing.so";
+  const std::string what = error_of([&] { registry.load_library(file); });
+  EXPECT_TRUE(has(what, file.string())) << what;
+  EXPECT_TRUE(has(what, "no such file")) << what;
+  EXPECT_TRUE(registry.all().empty());
+}
+
+TEST(PluginLoading, LibraryWithoutEntryPoint) {
+  PluginRegistry registry;
+  const fs::path file = kRoot / "no_entry" / "plain.so";
+  ASSERT_TRUE(fs::exists(file)) << file;
+  const std::string what = error_of([&] { registry.load_library(file); });
+  EXPECT_TRUE(has(what, file.string())) << what;
+  EXPECT_TRUE(has(what, "not a myodem plugin")) << what;
+  EXPECT_TRUE(has(what, MYODEM_PLUGIN_ENTRY_SYMBOL)) << what;
+  EXPECT_TRUE(registry.all().empty());
+}
+
+TEST(PluginLoading, AbiMismatchNamesBothVersions) {
+  PluginRegistry registry;
+  const fs::path file = kRoot / "abi" / "abi_mismatch.so";
+  ASSERT_TRUE(fs::exists(file)) << file;
+  // the library aborts if its register function is called: the check must
+  // come first
+  const std::string what = error_of([&] { registry.load_library(file); });
+  EXPECT_TRUE(has(what, file.string())) << what;
+  EXPECT_TRUE(has(what, "ABI version " + std::to_string(MYODEM_SDK_ABI_VERSION + 1))) << what;
+  EXPECT_TRUE(has(what, "ABI version " + std::to_string(kSdkAbiVersion))) << what;
+  EXPECT_TRUE(registry.all().empty());
+  EXPECT_TRUE(registry.loaded_files().empty());
+}
+
+TEST(PluginLoading, DuplicatePluginNameNamesBothFiles) {
+  PluginRegistry registry;
+  registry.load_default();
+  const PluginDescriptor* builtin = registry.find("BondSpring");
+  ASSERT_NE(builtin, nullptr);
+  const std::string builtin_file = builtin->library;
+  ASSERT_TRUE(has(builtin_file, "BondSpring.so")) << builtin_file;
+  const fs::path file = kRoot / "duplicate" / "duplicate_bondspring.so";
+  ASSERT_TRUE(fs::exists(file)) << file;
+  const std::string what = error_of([&] { registry.load_library(file); });
+  EXPECT_TRUE(has(what, "'BondSpring'")) << what;
+  EXPECT_TRUE(has(what, "defined twice")) << what;
+  EXPECT_TRUE(has(what, builtin_file)) << what;
+  EXPECT_TRUE(has(what, file.string())) << what;
+  // the built-in one is still the one registered
+  EXPECT_EQ(registry.find("BondSpring")->library, builtin_file);
+  EXPECT_EQ(registry.find("BondSpring")->summary, builtin->summary);
+}
+
+TEST(PluginLoading, LibraryThatCannotBeLoaded) {
+  PluginRegistry registry;
+  // an undefined symbol: dlopen(RTLD_NOW) fails
+  const fs::path unresolved = kRoot / "unresolved" / "unresolved.so";
+  ASSERT_TRUE(fs::exists(unresolved)) << unresolved;
+  std::string what = error_of([&] { registry.load_library(unresolved); });
+  EXPECT_TRUE(has(what, unresolved.string())) << what;
+  EXPECT_TRUE(has(what, "cannot be loaded")) << what;
+  EXPECT_TRUE(has(what, "myodem_test_function_defined_nowhere")) << what;  // dlerror() is passed on
+  EXPECT_EQ(registry.find("Unresolved"), nullptr);
+
+  // a text file named like a library
+  test::TempDir tmp("notelf");
+  const fs::path text = tmp / "text.so";
+  test::write_text(text, "this is not a shared object\n");
+  what = error_of([&] { registry.load_library(text); });
+  EXPECT_TRUE(has(what, text.string())) << what;
+  EXPECT_TRUE(has(what, "cannot be loaded")) << what;
+
+  // a folder given as a library
+  what = error_of([&] { registry.load_library(tmp.path()); });
+  EXPECT_TRUE(has(what, tmp.path().string())) << what;
+  EXPECT_TRUE(has(what, "not a regular file")) << what;
+
+  // load_folder stops at the bad library, naming it
+  what = error_of([&] { registry.load_folder(tmp.path(), true); });
+  EXPECT_TRUE(has(what, "text.so")) << what;
+  EXPECT_TRUE(registry.all().empty());
+}
+
+TEST(PluginLoading, PluginPathToAMissingFolder) {
+  const fs::path missing = kRoot / "no_such_folder";
+  ASSERT_FALSE(fs::exists(missing));
+  {
+    ScopedEnv env("MYODEM_PLUGIN_PATH", missing.string());
+    PluginRegistry registry;
+    const std::string what = error_of([&] { registry.load_default(); });
+    EXPECT_TRUE(has(what, "MYODEM_PLUGIN_PATH")) << what;
+    EXPECT_TRUE(has(what, missing.string())) << what;
+    EXPECT_TRUE(has(what, "no such")) << what;
+
+    // the command says so too, and stops
+    std::string output;
+    EXPECT_EQ(test::run_myodem("plugins", &output), 2) << output;
+    EXPECT_TRUE(has(output, "MYODEM_PLUGIN_PATH")) << output;
+    EXPECT_TRUE(has(output, missing.string())) << output;
+  }
+  // a missing folder is an error only when asked for
+  PluginRegistry registry;
+  EXPECT_NO_THROW(registry.load_folder(missing, false));
+  const std::string what = error_of([&] { registry.load_folder(missing, true); });
+  EXPECT_TRUE(has(what, missing.string()) && has(what, "no such folder")) << what;
+
+  // <Experiment plugin_path> naming a missing folder: an InputError there
+  test::TempDir tmp("pluginpath");
+  const fs::path file = tmp / "experiment.xml";
+  test::write_text(file, R"(<Experiment format="1" plugin_path="no_such_plugins">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)");
+  PluginRegistry defaults;
+  defaults.load_default();
+  try {
+    load_experiment(file, {}, defaults);
+    ADD_FAILURE() << "a missing plugin_path folder was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 1);
+    EXPECT_EQ(e.attribute(), "plugin_path");
+    EXPECT_TRUE(has(e.what(), (tmp / "no_such_plugins").string())) << e.what();
+  }
+}
+
+// ConstantForce pushes the held top of the fiber away from the bottom: the
+// hold's reaction (positive when the specimen pulls the moving set back) is
+// minus that force.
+std::string constant_force_experiment(const std::string& plugin_path) {
+  return R"(<Experiment format="1" name="constant_force" plugin_path=")" + plugin_path + R"(">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <ConstantForce set="tendon_top" force="0.25" axis="z"/>
+  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="0"/>
+  <ForceSensor file="force.csv" every="1000" quantities="hold.reaction"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+}
+
+TEST(PluginLoading, ExperimentPluginPathLoadsAGoodPlugin) {
+  const fs::path folder = kRoot / "good";
+  ASSERT_TRUE(fs::exists(folder / "ConstantForce.so"));
+  test::TempDir tmp("goodplugin");
+  const fs::path file = tmp / "experiment.xml";
+  test::write_text(file, constant_force_experiment(folder.string()));
+
+  PluginRegistry registry;
+  registry.load_default();
+  ASSERT_EQ(registry.find("ConstantForce"), nullptr) << "the test plugin is on the default search path";
+  auto experiment = load_experiment(file, {}, registry);
+  const PluginDescriptor* d = registry.find("ConstantForce");
+  ASSERT_NE(d, nullptr);
+  EXPECT_EQ(fs::path(d->library).filename(), "ConstantForce.so");
+
+  const fs::path run_dir = tmp / "run";
+  fs::create_directories(run_dir);
+  RunOptions options;
+  options.run_dir = run_dir;
+  options.progress = nullptr;
+  Simulation simulation(*experiment, options);
+  const RunRecord& record = simulation.run();
+  ASSERT_EQ(record.status, "completed") << record.message;
+  EXPECT_NEAR(record.steps.back().quantities.at("hold.reaction"), -0.25, 1e-12);
+
+  // and through the command, with a plugin_path relative to the file
+  const fs::path copy = tmp / "sub" / "experiment.xml";
+  test::write_text(copy, constant_force_experiment(fs::relative(folder, copy.parent_path()).string()));
+  std::string output;
+  EXPECT_EQ(test::run_myodem("run " + quoted(copy) + " --out " + quoted(tmp / "cli") + " --quiet", &output), 0)
+      << output;
+  EXPECT_TRUE(fs::exists(tmp / "cli" / "force.csv")) << output;
+
+  // without plugin_path the element is unknown
+  const fs::path bare = tmp / "bare.xml";
+  test::write_text(bare, constant_force_experiment(""));
+  PluginRegistry defaults;
+  defaults.load_default();
+  try {
+    load_experiment(bare, {}, defaults);
+    ADD_FAILURE() << "ConstantForce found without plugin_path";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.element(), "ConstantForce");
+    EXPECT_EQ(e.line(), 7);
+  }
+}
+
+TEST(PluginLoading, EnvironmentPluginPathLoadsAGoodPlugin) {
+  ScopedEnv env("MYODEM_PLUGIN_PATH", (kRoot / "good").string());
+  PluginRegistry registry;
+  registry.load_default();
+  ASSERT_NE(registry.find("ConstantForce"), nullptr);
+  EXPECT_NE(registry.find("BondSpring"), nullptr);
+  std::string output;
+  EXPECT_EQ(test::run_myodem("describe ConstantForce", &output), 0) << output;
+  EXPECT_TRUE(has(output, "ConstantForce.so")) << output;
+  // loading the same file again is skipped, not a duplicate
+  const auto files = registry.loaded_files().size();
+  const auto plugins = registry.all().size();
+  EXPECT_NO_THROW(registry.load_library(kRoot / "good" / "ConstantForce.so"));
+  EXPECT_NO_THROW(registry.load_folder(kRoot / "good", true));
+  EXPECT_EQ(registry.loaded_files().size(), files);
+  EXPECT_EQ(registry.all().size(), plugins);
+}
+
+}  // namespace
+}  // namespace myodem

@@ -1,0 +1,489 @@
+// Bad experiment files: every error is an InputError (an Error for --set)
+// that names the file, the line, the element, the attribute and the nearest
+// valid name, and nothing is written (no run folder) when the input is bad.
+// Also: run folders are never overwritten silently, and a run that blows up
+// ends as "failed" with what was written so far kept.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "test_support.h"
+
+namespace myodem {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A tiny experiment (4 elements, 2 ms): runs take milliseconds.
+const char* kTiny = R"(<?xml version="1.0"?>
+<Experiment format="1" name="tiny">
+  <Step label="build">
+    <BuildFiber fiber_springs="1"/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="0.01" stretch_duration="0.001"/>
+  <ForceSensor file="force.csv" every="1" quantities="hold.reaction"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+
+std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+// What an error must look like.
+struct Expected {
+  int line = 0;
+  std::string element;    // without <>, "" when none
+  std::string attribute;  // "" when none
+  std::vector<std::string> contains;
+};
+
+// Loads `xml` in-process and checks the InputError; then runs it through
+// `myodem run` (with --out, and once into the experiment's out_dir) and
+// checks exit code 2, the same location in the message and that no folder
+// was created.
+void expect_input_error(const std::string& xml, const Expected& want,
+                        const std::map<std::string, std::string>& overrides = {}) {
+  test::TempDir tmp("xmlerr");
+  const fs::path file = tmp / "experiment.xml";
+  // an out_dir of our own (same line as <Experiment>, so lines do not move)
+  std::string text = xml;
+  const auto root = text.find("<Experiment");
+  ASSERT_NE(root, std::string::npos);
+  const fs::path runs = tmp / "runs";
+  text.insert(root + 11, " out_dir=\"" + runs.string() + "\"");
+  test::write_text(file, text);
+
+  const std::string location = file.string() + ":" + std::to_string(want.line) + ":";
+  try {
+    load_experiment(file, overrides, test::registry());
+    ADD_FAILURE() << "no error for:\n" << text;
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    SCOPED_TRACE(what);
+    EXPECT_EQ(e.file(), file.string());
+    EXPECT_EQ(e.line(), want.line);
+    EXPECT_EQ(e.element(), want.element);
+    EXPECT_EQ(e.attribute(), want.attribute);
+    EXPECT_EQ(what.rfind(location, 0), 0u) << "message does not start with " << location;
+    if (!want.element.empty()) EXPECT_NE(what.find("<" + want.element + ">"), std::string::npos);
+    if (!want.attribute.empty())
+      EXPECT_NE(what.find("attribute '" + want.attribute + "'"), std::string::npos);
+    for (const auto& part : want.contains) EXPECT_NE(what.find(part), std::string::npos) << "missing: " << part;
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not an InputError: " << e.what();
+  }
+
+  std::string sets;
+  for (const auto& [name, value] : overrides) sets += " --set " + name + "=" + value;
+  const fs::path out = tmp / "out";
+  std::string output;
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(out) + " --quiet" + sets, &output), 2)
+      << output;
+  EXPECT_NE(output.find(location), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(out)) << "a run folder was created for a bad input";
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --quiet" + sets, &output), 2) << output;
+  EXPECT_FALSE(fs::exists(runs)) << "the experiment's out_dir was created for a bad input";
+}
+
+TEST(XmlErrors, UnknownElementSuggestsNearest) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSprin family="fiber" young_modulus="1e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "BondSprin", "", {"unknown element", "did you mean 'BondSpring'"}});
+}
+
+TEST(XmlErrors, UnknownAttributeSuggestsNearest) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulu="1e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "BondSpring", "young_modulu", {"unknown attribute", "did you mean 'young_modulus'"}});
+}
+
+TEST(XmlErrors, BadNumber) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="abc"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "BondSpring", "young_modulus", {"'abc'"}});
+}
+
+TEST(XmlErrors, BadExpression) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+
+  <BondSpring family="fiber" young_modulus="2**3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {6, "BondSpring", "young_modulus", {"'2**3'"}});
+}
+
+TEST(XmlErrors, MissingRequiredAttribute) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "BondSpring", "young_modulus", {"missing required attribute"}});
+}
+
+TEST(XmlErrors, UnknownSetSuggestsNearest) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <IsometricHold fixed="tendon_botom" moving="tendon_top"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {6, "IsometricHold", "fixed", {"unknown set 'tendon_botom'", "did you mean 'tendon_bottom'"}});
+}
+
+TEST(XmlErrors, SetUsedBeforeTheBuilderThatMakesIt) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="lattice">
+    <BuildLattice/>
+  </Step>
+  <Step label="hold0" duration="0.002">
+    <IsometricHold fixed="tendon_bottom" moving="top"/>
+  </Step>
+  <Step label="fiber">
+    <BuildFiber/>
+  </Step>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {6, "IsometricHold", "fixed", {"set 'tendon_bottom' is made later", "<BuildFiber> at line 9"}});
+}
+
+TEST(XmlErrors, QuantityUsedBeforeThePluginThatPublishesIt) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <ForceSensor quantities="time,hold.reaction"/>
+  <IsometricHold fixed="tendon_bottom" moving="tendon_top"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "ForceSensor", "quantities",
+                      {"quantity 'hold.reaction' is made later", "<IsometricHold> at line 6"}});
+}
+
+TEST(XmlErrors, BuilderInsideATimeStep) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <Step label="hold" duration="0.002">
+    <BuildLattice/>
+  </Step>
+</Experiment>
+)",
+                     {6, "BuildLattice", "", {"time step 'hold'", "without duration"}});
+}
+
+TEST(XmlErrors, TimePluginInsideABuildStep) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+    <BondSpring family="fiber" young_modulus="1e3"/>
+  </Step>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {4, "BondSpring", "", {"build step 'build'"}});
+}
+
+TEST(XmlErrors, TimeStepBeforeAnyBuildStep) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="early" duration="0.002"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {2, "Step", "", {"'early'", "before any build step"}});
+}
+
+TEST(XmlErrors, UnknownParameterSuggestsNearest) {
+  expect_input_error(R"(<Experiment format="1">
+  <Param name="modulus" value="1e3"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="${modulsu}"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {6, "BondSpring", "young_modulus", {"unknown parameter '${modulsu}'", "did you mean 'modulus'"}});
+}
+
+TEST(XmlErrors, SetOfAnUndeclaredParameterSuggestsNearest) {
+  test::TempDir tmp("xmlerr");
+  const fs::path file = tmp / "experiment.xml";
+  test::write_text(file, R"(<Experiment format="1">
+  <Param name="modulus" value="1e3"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="${modulus}"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)");
+  try {
+    load_experiment(file, {{"modulsu", "3"}}, test::registry());
+    ADD_FAILURE() << "--set of an undeclared parameter accepted";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find(file.string()), std::string::npos) << what;
+    EXPECT_NE(what.find("--set modulsu=3"), std::string::npos) << what;
+    EXPECT_NE(what.find("did you mean 'modulus'"), std::string::npos) << what;
+  }
+  EXPECT_THROW(parse_assignment("modulus"), Error);
+  EXPECT_EQ(parse_assignment("modulus=2e3").second, "2e3");
+
+  const fs::path out = tmp / "out";
+  std::string output;
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(out) + " --set modulsu=3", &output), 2);
+  EXPECT_NE(output.find("did you mean 'modulus'"), std::string::npos) << output;
+  EXPECT_FALSE(fs::exists(out));
+  // the declared name works
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(out) + " --quiet --set modulus=2e3", &output),
+            0)
+      << output;
+}
+
+TEST(XmlErrors, PluginRangeCheck) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="-1"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "BondSpring", "young_modulus", {"must be > 0"}});
+}
+
+TEST(XmlErrors, ChoiceNotInTheList) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber axis="w"/>
+  </Step>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {3, "BuildFiber", "axis", {"'w' is not one of: x, y, z"}});
+}
+
+TEST(XmlErrors, NotWellFormedGivesTheLineOfTheError) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus=1e3/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "", "", {"not well-formed XML"}});
+}
+
+TEST(XmlErrors, DoctypeWithEntityRefused) {
+  // the entity would give a valid modulus: refusing proves it was not expanded
+  expect_input_error(R"(<!DOCTYPE Experiment [ <!ENTITY modulus "800e6"> ]>
+<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="&modulus;"/>
+  <BondSpring family="tendon" young_modulus="&modulus;"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {1, "", "", {"DOCTYPE is not allowed", "no entities"}});
+}
+
+TEST(XmlErrors, DuplicateStepLabel) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <Step label="hold" duration="0.002"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {7, "Step", "label", {"'hold' is used twice"}});
+}
+
+TEST(XmlErrors, ExpressionArithmetic) {
+  test::TempDir tmp("xmlok");
+  const fs::path file = tmp / "experiment.xml";
+  test::write_text(file, R"(<Experiment format="1">
+  <Param name="half" value="0.15"/>
+  <Step label="build">
+    <BuildFiber element_radius="2*0.15e-3"/>
+  </Step>
+  <BondSpring family="tendon" young_modulus="8*100e6"/>
+  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="2*0.15" stretch_duration="${half}*2"/>
+  <Step label="hold" duration="0.001+0.001"/>
+</Experiment>
+)");
+  auto experiment = load_experiment(file, {}, test::registry());
+  const PluginInstance* hold = nullptr;
+  const PluginInstance* spring = nullptr;
+  const PluginInstance* fiber = nullptr;
+  for (const auto& inst : experiment->instances) {
+    if (inst->name() == "IsometricHold") hold = inst.get();
+    if (inst->name() == "BondSpring") spring = inst.get();
+    if (inst->name() == "BuildFiber") fiber = inst.get();
+  }
+  ASSERT_TRUE(hold && spring && fiber);
+  EXPECT_NEAR(hold->params.real("strain"), 0.3, 1e-15);
+  EXPECT_NEAR(hold->params.real("stretch_duration"), 0.3, 1e-15);
+  EXPECT_EQ(hold->params.text("strain"), "2*0.15");
+  EXPECT_TRUE(hold->params.given("strain"));
+  EXPECT_FALSE(hold->params.given("reference_length"));
+  EXPECT_DOUBLE_EQ(spring->params.real("young_modulus"), 800e6);
+  EXPECT_NEAR(fiber->params.real("element_radius"), 0.3e-3, 1e-18);
+  ASSERT_EQ(experiment->steps.size(), 2u);
+  EXPECT_NEAR(experiment->steps[1].duration, 0.002, 1e-18);
+}
+
+TEST(XmlErrors, SubstitutionShowsInTheDocumentAsRun) {
+  test::TempDir tmp("xmlok");
+  const fs::path file = tmp / "experiment.xml";
+  test::write_text(file, R"(<Experiment format="1" name="${label}">
+  <Param name="label" value="subst"/>
+  <Param name="strain" value="0.01"/>
+  <Param name="twice" value="2*${strain}"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="${twice}" stretch_duration="0.001"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)");
+  auto experiment = load_experiment(file, {{"strain", "0.05"}}, test::registry());
+  const std::string& doc = experiment->document_as_run;
+  EXPECT_EQ(doc.find("${"), std::string::npos) << doc;
+  EXPECT_NE(doc.find("strain=\"2*0.05\""), std::string::npos) << doc;
+  EXPECT_NE(doc.find("value=\"0.05\""), std::string::npos) << doc;
+  EXPECT_NE(doc.find("name=\"subst\""), std::string::npos) << doc;
+  EXPECT_EQ(experiment->name, "subst");
+  ASSERT_NE(experiment->param("strain"), nullptr);
+  EXPECT_TRUE(experiment->param("strain")->overridden);
+  EXPECT_FALSE(experiment->param("twice")->overridden);
+  EXPECT_NEAR(experiment->instances.back()->params.real("strain"), 0.1, 1e-15);
+
+  // the run folder's experiment.xml is that document
+  test::TempDir run_dir("xmlrun");
+  auto run = test::run_experiment(file, {{"strain", "0.05"}}, run_dir.path());
+  EXPECT_EQ(run.record().status, "completed") << run.record().message;
+  EXPECT_EQ(test::read_text(run_dir / "experiment.xml"), run.experiment->document_as_run);
+  EXPECT_EQ(test::read_text(run_dir / "experiment.xml").find("${"), std::string::npos);
+}
+
+TEST(XmlErrors, RunFolderNeverSilentlyOverwritten) {
+  test::TempDir tmp("overwrite");
+  const fs::path file = tmp / "tiny.xml";
+  test::write_text(file, kTiny);
+  const fs::path out = tmp / "run";
+  std::string output;
+  ASSERT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(out) + " --quiet", &output), 0) << output;
+  const std::string first = test::read_text(out / "run.json");
+  ASSERT_FALSE(first.empty());
+  const std::string first_csv = test::read_text(out / "force.csv");
+
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(out) + " --quiet", &output), 2) << output;
+  EXPECT_NE(output.find("--force"), std::string::npos) << output;
+  EXPECT_NE(output.find(out.string()), std::string::npos) << output;
+  EXPECT_EQ(test::read_text(out / "run.json"), first);
+  EXPECT_EQ(test::read_text(out / "force.csv"), first_csv);
+
+  ASSERT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(out) + " --quiet --force", &output), 0)
+      << output;
+  const auto json = nlohmann::json::parse(test::read_text(out / "run.json"));
+  EXPECT_EQ(json["status"], "completed");
+  EXPECT_NE(json["command_line"].get<std::string>().find("--force"), std::string::npos);
+}
+
+TEST(XmlErrors, RunawayRunFailsAndKeepsWhatWasWritten) {
+  test::TempDir tmp("runaway");
+  std::string xml = kTiny;
+  // 1 ms is far above the stable time step of 800 MPa tendon springs (~1e-6 s)
+  xml.replace(xml.find("name=\"tiny\""), 11, "name=\"tiny\" time_step=\"1e-3\"");
+  xml.replace(xml.find("duration=\"0.002\""), 16, "duration=\"0.5\"");
+  const fs::path file = tmp / "runaway.xml";
+  test::write_text(file, xml);
+  const fs::path out = tmp / "run";
+  std::string output;
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(out) + " --quiet", &output), 1) << output;
+  ASSERT_TRUE(fs::exists(out / "run.json")) << output;
+  const auto json = nlohmann::json::parse(test::read_text(out / "run.json"));
+  EXPECT_EQ(json["status"], "failed");
+  ASSERT_TRUE(json.contains("failure")) << json.dump(2);
+  const auto& failure = json["failure"];
+  EXPECT_EQ(failure["step"], "hold");
+  ASSERT_TRUE(failure["time_step"].is_number_integer());
+  const auto failed_at = failure["time_step"].get<long long>();
+  EXPECT_GT(failed_at, 0);
+  EXPECT_LT(failed_at, 500);  // stopped before the end of the step
+  ASSERT_TRUE(failure["element"].is_number_integer());
+  EXPECT_GE(failure["element"].get<long long>(), 0);
+  EXPECT_LT(failure["element"].get<long long>(), 4);
+  EXPECT_FALSE(json["message"].get<std::string>().empty());
+
+  // the sensor rows written before the failure are still there
+  std::istringstream csv(test::read_text(out / "force.csv"));
+  std::string line, last;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line.rfind("time [s],step,step_label,hold.reaction", 0), 0u) << line;
+  long long rows = 0;
+  while (std::getline(csv, line))
+    if (!line.empty()) {
+      ++rows;
+      last = line;
+    }
+  EXPECT_EQ(rows, failed_at);
+  // the last row is that of the step where the run stopped
+  const auto c1 = last.find(',');
+  const auto c2 = last.find(',', c1 + 1);
+  EXPECT_EQ(last.substr(c1 + 1, c2 - c1 - 1), std::to_string(failed_at)) << last;
+  const auto outputs = json["outputs"];
+  EXPECT_NE(std::find(outputs.begin(), outputs.end(), "force.csv"), outputs.end()) << outputs.dump();
+}
+
+}  // namespace
+}  // namespace myodem

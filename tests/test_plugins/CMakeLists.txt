@@ -1,0 +1,36 @@
+# Plugin libraries for tests/core/test_plugin_loading.cc: one good plugin and
+# several deliberately broken ones. Each lands in its own folder
+# ${CMAKE_BINARY_DIR}/test_plugins/<case>/, never in the build's plugin folder
+# (so the normal search path never sees them), and none is installed.
+set(MYODEM_TEST_PLUGIN_ROOT ${CMAKE_BINARY_DIR}/test_plugins)
+
+# myodem_test_plugin(<target> <case> <output name> SOURCES ... [SDK])
+function(myodem_test_plugin target case output)
+  cmake_parse_arguments(ARG "SDK" "" "SOURCES" ${ARGN})
+  add_library(${target} MODULE ${ARG_SOURCES})
+  if(ARG_SDK)
+    target_link_libraries(${target} PRIVATE myodem_sdk)
+  endif()
+  target_compile_features(${target} PRIVATE cxx_std_20)
+  set_target_properties(${target} PROPERTIES
+    PREFIX "" OUTPUT_NAME "${output}"
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON
+    LIBRARY_OUTPUT_DIRECTORY ${MYODEM_TEST_PLUGIN_ROOT}/${case})
+endfunction()
+
+# a valid plugin: ConstantForce
+myodem_test_plugin(myodem_test_plugin_good good ConstantForce SOURCES constant_force.cc SDK)
+# a plain shared library with one function and no entry point
+myodem_test_plugin(myodem_test_plugin_no_entry no_entry plain SOURCES plain.cc)
+# an entry point written by hand that reports another SDK ABI version
+myodem_test_plugin(myodem_test_plugin_abi abi abi_mismatch SOURCES abi_mismatch.cc SDK)
+# registers a second plugin named BondSpring
+myodem_test_plugin(myodem_test_plugin_duplicate duplicate duplicate_bondspring SOURCES duplicate.cc SDK)
+# references a function that no library defines: dlopen(RTLD_NOW) fails
+myodem_test_plugin(myodem_test_plugin_unresolved unresolved unresolved SOURCES unresolved.cc SDK)
+target_link_options(myodem_test_plugin_unresolved PRIVATE -Wl,--unresolved-symbols=ignore-all)
+
+add_custom_target(myodem_test_plugins DEPENDS
+  myodem_test_plugin_good myodem_test_plugin_no_entry myodem_test_plugin_abi
+  myodem_test_plugin_duplicate myodem_test_plugin_unresolved)
+set(MYODEM_TEST_PLUGIN_ROOT ${MYODEM_TEST_PLUGIN_ROOT} PARENT_SCOPE)
