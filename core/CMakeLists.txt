@@ -33,7 +33,7 @@ target_link_libraries(myodem_sdk
   PRIVATE PkgConfig::ODE LibXml2::LibXml2 muparser::muparser CLI11::CLI11
           nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
 if(OpenMP_CXX_FOUND)
-  target_link_libraries(myodem_sdk PUBLIC OpenMP::OpenMP_CXX)
+  target_link_libraries(myodem_sdk PRIVATE OpenMP::OpenMP_CXX)
 endif()
 
 # a static-free view of the private headers for the tests

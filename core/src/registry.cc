@@ -111,9 +111,9 @@ std::vector<fs::path> PluginRegistry::default_search_path() {
   bool in_build_tree = false;
   if (!ec) {
     const fs::path installed = exe.parent_path().parent_path() / MYODEM_INSTALL_PLUGIN_DIR;
-    const fs::path build_root = build_dir.parent_path();
-    const std::string exe_text = exe.string();
-    in_build_tree = exe_text.rfind(build_root.string() + "/", 0) == 0;
+    // a binary of this build lives in <build>/bin; an installed one does not,
+    // even when it was installed to a prefix inside the build tree
+    in_build_tree = fs::equivalent(exe.parent_path(), build_dir.parent_path() / "bin", ec);
     if (!in_build_tree && fs::is_directory(installed, ec)) path.push_back(installed);
   }
   if ((in_build_tree || path.empty()) && fs::is_directory(build_dir, ec))

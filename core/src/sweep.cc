@@ -192,9 +192,16 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
     while (next < todo.size() && static_cast<int>(running.size()) < jobs) {
       const std::size_t k = todo[next++];
       const std::string name = point_name(o.variable, o.values[k]);
-      running.push_back({spawn_point(o, o.values[k], result.folder / "points" / name,
-                                     result.folder / "logs" / (name + ".log")),
-                         k});
+      try {
+        running.push_back({spawn_point(o, o.values[k], result.folder / "points" / name,
+                                       result.folder / "logs" / (name + ".log")),
+                           k});
+      } catch (const Error& e) {
+        // a point that cannot start is a failed point, not the end of the sweep
+        ++result.failed;
+        ++finished;
+        failures.push_back(name + " (" + e.what() + ")");
+      }
     }
     show(false);
     int status = 0;
