@@ -3,6 +3,7 @@
 add_library(myodem_sdk SHARED
   src/error.cc
   src/params.cc
+  src/parallel.cc
   src/model.cc
   src/registry.cc
   src/expression.cc

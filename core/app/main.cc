@@ -63,12 +63,15 @@ int main(int argc, char** argv) {
   std::vector<std::string> run_sets;
   std::string run_out;
   bool run_force = false, run_profile = false, run_quiet = false;
+  int run_threads = 1;
   run->add_option("file", run_file, "experiment XML file")->required();
   run->add_option("--set", run_sets, "name=value: override a <Param> (repeatable)");
   run->add_option("--out", run_out, "run folder (default: a new folder in the experiment's out_dir)");
   run->add_flag("--force", run_force, "replace --out if it exists");
   run->add_flag("--profile", run_profile, "time every step's phases and print the table");
   run->add_flag("--quiet", run_quiet, "no progress display");
+  run->add_option("--threads,-t", run_threads, "threads inside the run (default 1; results are deterministic for a given count)")
+      ->check(CLI::Range(1, 256));
 
   // sweep
   auto* sweep = app.add_subcommand("sweep", "run one experiment for many values of a parameter, in parallel");
@@ -159,6 +162,7 @@ int main(int argc, char** argv) {
     options.terminal = isatty(STDOUT_FILENO);
     options.progress = run_quiet ? nullptr : stdout;
     options.profile = run_profile;
+    options.threads = run_threads;
     options.command_line = joined_command_line(argc, argv);
     options.overrides = parse_sets(run_sets);
     std::printf("run folder: %s\n", dir.string().c_str());

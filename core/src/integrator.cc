@@ -6,8 +6,28 @@
 
 namespace myodem {
 
+namespace {
+// elements below which threads cost more than they save
+constexpr std::size_t kParallelMinimum = 4096;
+}  // namespace
+
+void clear_forces(State& s, int threads) {
+  const long long n = static_cast<long long>(s.size());
+  double* __restrict fx = s.fx.data();
+  double* __restrict fy = s.fy.data();
+  double* __restrict fz = s.fz.data();
+  if (threads > 1 && s.size() >= kParallelMinimum) {
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (long long i = 0; i < n; ++i) fx[i] = fy[i] = fz[i] = 0.0;
+    return;
+  }
+  std::fill(s.fx.begin(), s.fx.end(), 0.0);
+  std::fill(s.fy.begin(), s.fy.end(), 0.0);
+  std::fill(s.fz.begin(), s.fz.end(), 0.0);
+}
+
 void integrate_symplectic_euler(State& s, double dt, double damping,
-                                const std::vector<Index>& prescribed) {
+                                const std::vector<Index>& prescribed, int threads) {
   const std::size_t n = s.size();
   const double keep = (1.0 - 0.5 * damping * dt) / (1.0 + 0.5 * damping * dt);
   const double gain = dt / (1.0 + 0.5 * damping * dt);
@@ -38,7 +58,10 @@ void integrate_symplectic_euler(State& s, double dt, double damping,
   const double* __restrict fy = s.fy.data();
   const double* __restrict fz = s.fz.data();
   const double* __restrict inv_mass = s.inv_mass.data();
-  for (std::size_t i = 0; i < n; ++i) {
+  const long long count = static_cast<long long>(n);
+  const bool parallel = threads > 1 && n >= kParallelMinimum;
+#pragma omp parallel for num_threads(threads) schedule(static) if (parallel)
+  for (long long i = 0; i < count; ++i) {
     const double a = gain * inv_mass[i];
     vx[i] = keep * vx[i] + a * fx[i];
     vy[i] = keep * vy[i] + a * fy[i];

@@ -14,8 +14,13 @@ namespace myodem {
 // (the damping term is centred, so any c*dt is stable). Elements listed in
 // `prescribed` are moved by x <- x + dt v with the velocity their constraint
 // set; their force and the damping are ignored.
+// With threads > 1 the element loop is shared among them (OpenMP); the
+// result is the same bits whatever the number of threads.
 void integrate_symplectic_euler(State& state, double dt, double damping,
-                                const std::vector<Index>& prescribed);
+                                const std::vector<Index>& prescribed, int threads = 1);
+
+// Sets every force to zero (threads as above).
+void clear_forces(State& state, int threads = 1);
 
 // Largest stable time step: the highest angular frequency is bounded by
 // omega_max^2 <= max_i 2 k_i / m_i (Gershgorin on M^-1 K), k_i the sum of

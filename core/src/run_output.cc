@@ -78,6 +78,7 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
   params = nlohmann::ordered_json::object();
   for (const auto& p : experiment.params)
     params[p.name] = {{"value", p.value}, {"unit", p.unit}, {"set_on_command_line", p.overridden}};
+  j["threads"] = record.threads;
   j["model"] = {{"elements", record.elements}, {"bonds", record.bonds}};
   for (const auto& [family, count] : record.bonds_per_family) j["model"]["bonds_per_family"][family] = count;
   auto& steps = j["steps"];

@@ -50,6 +50,8 @@ Simulation::Simulation(Experiment& experiment, RunOptions options)
       context_{model_, contacts_},
       progress_(options_.progress, options_.terminal) {
   context_.run_dir = options_.run_dir;
+  context_.threads = std::max(1, options_.threads);
+  record_.threads = context_.threads;
   // the host's own quantities
   model_.publish({"time", "s", "simulated time", [this] { return context_.time; }});
   model_.publish({"step", "1", "time steps done", [this] { return static_cast<double>(context_.step); }});
@@ -218,9 +220,7 @@ void Simulation::run_time_step(std::size_t index) {
     };
     for (Plugin* p : begin) p->begin_step(context_);
     lap(HostPhase::kBeginStep);
-    std::fill(s.fx.begin(), s.fx.end(), 0.0);
-    std::fill(s.fy.begin(), s.fy.end(), 0.0);
-    std::fill(s.fz.begin(), s.fz.end(), 0.0);
+    clear_forces(s, context_.threads);
     lap(HostPhase::kClearForces);
     contacts_.update(model_);
     lap(HostPhase::kContacts);
@@ -230,7 +230,7 @@ void Simulation::run_time_step(std::size_t index) {
     lap(HostPhase::kForce);
     for (Plugin* p : post) p->post_force(context_);
     lap(HostPhase::kPostForce);
-    integrate_symplectic_euler(s, dt, step.damping, prescribed);
+    integrate_symplectic_euler(s, dt, step.damping, prescribed, context_.threads);
     ++context_.step;
     // exact step ends, no drift from summing dt
     context_.time = t_start + step.duration * (static_cast<double>(n + 1) / static_cast<double>(nsteps));

@@ -60,6 +60,7 @@ struct RunRecord {
   std::size_t contact_candidates = 0;
   std::size_t contact_memory_bytes = 0;
   std::size_t elements = 0, bonds = 0;
+  int threads = 1;
   std::map<std::string, std::size_t> bonds_per_family;
   std::vector<std::string> outputs;  // files written in the run folder
 };
@@ -69,6 +70,7 @@ struct RunOptions {
   std::FILE* progress = stdout;   // null: silent
   bool terminal = false;          // live progress line
   bool profile = false;           // time every step's phases (else 1 in 64)
+  int threads = 1;                // threads inside the run (kernels, integrator)
   std::string command_line;
   std::map<std::string, std::string> overrides;
 };

@@ -35,6 +35,12 @@ struct SpringBonds {
   std::vector<double> stiffness;    // tension stiffness, N/m
   std::vector<double> damping;      // N s/m, empty without damping
   double compression_ratio = 1.0;
+  // with several threads the bonds are reordered: chunk t (bonds
+  // chunk_begin[t] .. chunk_begin[t+1]) has both elements in the t-th
+  // element range, so the chunks run at once without write conflicts; the
+  // bonds from chunk_begin[threads] on cross two ranges and run after them.
+  // Empty with one thread.
+  std::vector<std::size_t> chunk_begin;
   // after finish() the springs no longer act: their energy leaves the
   // model's sum and the quantities keep their last values
   bool active = false;
@@ -131,6 +137,8 @@ class BondSpring final : public myodem::Plugin {
             config_.damping_ratio * 2.0 * std::sqrt(k * reduced_mass);
       }
     }
+    if (ctx.threads > 1) partition(*bonds_, model.element_count(), ctx.threads);
+    threads_ = ctx.threads;
     bonds_->active = true;
 
     // energy and strain, computed on demand
@@ -156,18 +164,15 @@ class BondSpring final : public myodem::Plugin {
   void force(Context& ctx) override {
     myodem::State& s = ctx.model.state();
     const SpringBonds& b = *bonds_;
-    if (b.damping.empty()) {
-      myodem::accumulate_spring_forces(
-          b.size(), b.first.data(), b.second.data(), b.rest_length.data(),
-          b.stiffness.data(), b.compression_ratio, s.px.data(), s.py.data(),
-          s.pz.data(), s.fx.data(), s.fy.data(), s.fz.data());
-    } else {
-      myodem::accumulate_damped_spring_forces(
-          b.size(), b.first.data(), b.second.data(), b.rest_length.data(),
-          b.stiffness.data(), b.damping.data(), b.compression_ratio,
-          s.px.data(), s.py.data(), s.pz.data(), s.vx.data(), s.vy.data(),
-          s.vz.data(), s.fx.data(), s.fy.data(), s.fz.data());
+    if (b.chunk_begin.empty()) {
+      apply(s, b, 0, b.size());
+      return;
     }
+    // the chunks at once, then the bonds that cross two chunks
+    myodem::run_tasks(threads_, static_cast<std::size_t>(threads_), [&](std::size_t t) {
+      apply(s, b, b.chunk_begin[t], b.chunk_begin[t + 1]);
+    });
+    apply(s, b, b.chunk_begin[threads_], b.size());
   }
 
   void finish(Context&) override {
@@ -188,11 +193,61 @@ class BondSpring final : public myodem::Plugin {
   }
 
  private:
+  // bonds [begin, end) of b
+  static void apply(myodem::State& s, const SpringBonds& b, std::size_t begin, std::size_t end) {
+    if (end <= begin) return;
+    const std::size_t n = end - begin;
+    if (b.damping.empty()) {
+      myodem::accumulate_spring_forces(
+          n, b.first.data() + begin, b.second.data() + begin, b.rest_length.data() + begin,
+          b.stiffness.data() + begin, b.compression_ratio, s.px.data(), s.py.data(),
+          s.pz.data(), s.fx.data(), s.fy.data(), s.fz.data());
+    } else {
+      myodem::accumulate_damped_spring_forces(
+          n, b.first.data() + begin, b.second.data() + begin, b.rest_length.data() + begin,
+          b.stiffness.data() + begin, b.damping.data() + begin, b.compression_ratio,
+          s.px.data(), s.py.data(), s.pz.data(), s.vx.data(), s.vy.data(),
+          s.vz.data(), s.fx.data(), s.fy.data(), s.fz.data());
+    }
+  }
+
+  // Reorders the bonds into `threads` chunks of bonds inside one element
+  // range each (ranges of equal element counts), then the crossing bonds;
+  // the order within each group is kept.
+  static void partition(SpringBonds& b, std::size_t elements, int threads) {
+    const std::size_t T = static_cast<std::size_t>(threads);
+    auto range_of = [&](Index e) { return std::min(T - 1, static_cast<std::size_t>(e) * T / elements); };
+    std::vector<std::size_t> group(b.size());
+    std::vector<std::size_t> count(T + 1, 0);
+    for (std::size_t k = 0; k < b.size(); ++k) {
+      const std::size_t ri = range_of(b.first[k]), rj = range_of(b.second[k]);
+      group[k] = ri == rj ? ri : T;
+      ++count[group[k]];
+    }
+    b.chunk_begin.assign(T + 2, 0);
+    for (std::size_t t = 0; t <= T; ++t) b.chunk_begin[t + 1] = b.chunk_begin[t] + count[t];
+    std::vector<std::size_t> order(b.size());
+    std::vector<std::size_t> next(b.chunk_begin.begin(), b.chunk_begin.end() - 1);
+    for (std::size_t k = 0; k < b.size(); ++k) order[next[group[k]]++] = k;
+    auto permute = [&](auto& v) {
+      if (v.empty()) return;
+      auto copy = v;
+      for (std::size_t k = 0; k < order.size(); ++k) v[k] = copy[order[k]];
+    };
+    permute(b.first);
+    permute(b.second);
+    permute(b.rest_length);
+    permute(b.stiffness);
+    permute(b.damping);
+    b.chunk_begin.pop_back();  // T + 1 entries: chunk starts and the crossing start
+  }
+
   std::string energy_name() const { return config_.family + ".elastic_energy"; }
   std::string max_strain_name() const { return config_.family + ".max_strain"; }
 
   BondSpringConfig config_;
   std::shared_ptr<SpringBonds> bonds_;
+  int threads_ = 1;
 };
 
 myodem::PluginDescriptor descriptor() {

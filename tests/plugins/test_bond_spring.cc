@@ -71,3 +71,32 @@ TEST(BondSpringKernel, MatchesTheReferenceLoop) {
 
 }  // namespace
 }  // namespace myodem
+
+#include "test_support.h"
+
+namespace myodem {
+namespace {
+
+// The benchmark lattice pulled through the host with 1 and 2 threads: the
+// threaded BondSpring (bonds split by element ranges, crossing bonds after)
+// and integrator give the same answer up to rounding, and 2 threads twice
+// give the same bits.
+TEST(BondSpringThreads, TwoThreadsMatchOneAndAreDeterministic) {
+  test::TempDir dir{"threads"};
+  const std::map<std::string, std::string> small = {{"nx", "16"}, {"ny", "16"}, {"nz", "20"}, {"steps", "300"}};
+  auto one = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / "one", 1);
+  auto two = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / "two", 2);
+  auto again = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / "again", 2);
+  ASSERT_EQ(one.record().status, "completed");
+  ASSERT_EQ(two.record().status, "completed");
+  const double f1 = one.final("pull", "hold.reaction"), f2 = two.final("pull", "hold.reaction");
+  ASSERT_GT(std::fabs(f1), 0.0);
+  EXPECT_NEAR(f2, f1, 1e-9 * std::fabs(f1));
+  EXPECT_EQ(test::read_text(dir / "two" / "force.csv"), test::read_text(dir / "again" / "force.csv"));
+  const State& a = one.model().state();
+  const State& b = two.model().state();
+  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a.pz[i], b.pz[i], 1e-12);
+}
+
+}  // namespace
+}  // namespace myodem

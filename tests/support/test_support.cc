@@ -55,13 +55,15 @@ double Run::final(const std::string& label, const std::string& quantity) const {
   throw Error("no step " + label);
 }
 
-Run run_experiment(const fs::path& file, const std::map<std::string, std::string>& overrides, const fs::path& run_dir) {
+Run run_experiment(const fs::path& file, const std::map<std::string, std::string>& overrides, const fs::path& run_dir,
+                   int threads) {
   Run run;
   run.experiment = load_experiment(file, overrides, registry());
   fs::create_directories(run_dir);
   RunOptions options;
   options.run_dir = run_dir;
   options.progress = nullptr;
+  options.threads = threads;
   run.simulation = std::make_unique<Simulation>(*run.experiment, options);
   run.simulation->run();
   return run;

@@ -47,7 +47,7 @@ struct Run {
   double final(const std::string& label, const std::string& quantity) const;
 };
 Run run_experiment(const std::filesystem::path& file, const std::map<std::string, std::string>& overrides,
-                   const std::filesystem::path& run_dir);
+                   const std::filesystem::path& run_dir, int threads = 1);
 
 // Runs the myodem executable with `args` (shell-quoted by the caller),
 // returns the exit status; output goes to `output` if given.

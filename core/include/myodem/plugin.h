@@ -72,7 +72,15 @@ struct Context {
   std::filesystem::path run_dir;  // the run folder (sensors write here)
   // Sets if the model is to stop after this step (a sensor's criterion met).
   bool stop_requested = false;
+  // Threads a plugin may use inside one phase (myodem run --threads N).
+  // Known from init() on; use run_tasks() to spread work over them.
+  int threads = 1;
 };
+
+// Runs task(0) .. task(tasks - 1), each once, on up to `threads` threads
+// (OpenMP in the host), and returns when all are done. Tasks must not write
+// to the same memory. With threads <= 1 they run in order on this thread.
+void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task);
 
 // Static facts a plugin states before anything runs, so that the whole
 // experiment can be checked first: the sets, bond families and quantities
