@@ -13,7 +13,7 @@
   the whole curve with 'myodem sweep FILE' (vary strain from -0.7 to 0.7).
   See xml_scenarios/README.md.
 -->
-<Experiment format="1" name="single_fiber_isometric" out_dir="runs" damping="${damping}">
+<Experiment format="1" name="single_fiber_isometric" out_dir="runs" damping="${damping}" mass_scaling="${mass_scaling}">
   <Param name="strain" value="0.1" unit="1" doc="target global strain (displacement / initial MTC length)"/>
   <Param name="alpha_max" value="1" unit="1" doc="activation level reached by the ramp"/>
   <Param name="ramp_duration" value="10" unit="s" doc="duration of the activation ramp (equation 2, dt)"/>
@@ -23,6 +23,11 @@
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
   <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
   <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
+  <Param name="solver" value="dynamic" doc="dynamic (explicit time integration) or relax (FIRE to equilibrium per load level)"/>
+  <Param name="load_levels" value="10" unit="1" doc="relax: load levels per step"/>
+  <Param name="force_tolerance" value="1e-10" unit="N" doc="relax: residual force tolerance"/>
+  <Param name="max_quasi_static" value="0" unit="1" doc="fail a point whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
+  <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
 
   <Step label="build">
     <BuildFiber element_radius="${element_radius}" fiber_length="${fiber_length}" fiber_springs="1"/>
@@ -36,8 +41,8 @@
   <ForceSensor file="force.csv" every="20000"
                quantities="hold.reaction,hold.strain,fiber.strain,alpha,kinetic_energy,elastic_energy,quasi_static"/>
 
-  <Step label="stretch" duration="${stretch_duration}+${settle}"/>
-  <Step label="activate" duration="${ramp_duration}+${settle}"/>
+  <Step label="stretch" duration="${stretch_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}"/>
+  <Step label="activate" duration="${ramp_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}"/>
 
   <SweepTable>
     <Column name="fiber_strain" unit="1" quantity="fiber.strain" step="activate"/>

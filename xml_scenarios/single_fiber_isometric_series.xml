@@ -7,7 +7,7 @@
   chain localises: some springs overstretch past lc, the others shorten
   (MODEL.md), and the measured force leaves the parabola.
 -->
-<Experiment format="1" name="single_fiber_isometric_series" out_dir="runs" damping="${damping}">
+<Experiment format="1" name="single_fiber_isometric_series" out_dir="runs" damping="${damping}" mass_scaling="${mass_scaling}">
   <Param name="strain" value="0.1" unit="1" doc="target global strain (displacement / initial MTC length)"/>
   <Param name="alpha_max" value="1" unit="1" doc="activation level reached by the ramp"/>
   <Param name="ramp_duration" value="10" unit="s" doc="duration of the activation ramp (equation 2, dt)"/>
@@ -18,6 +18,11 @@
   <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
   <Param name="fiber_springs" value="8" unit="1" doc="fiber springs in series"/>
   <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
+  <Param name="solver" value="dynamic" doc="dynamic (explicit time integration) or relax (FIRE to equilibrium per load level)"/>
+  <Param name="load_levels" value="10" unit="1" doc="relax: load levels per step"/>
+  <Param name="force_tolerance" value="1e-10" unit="N" doc="relax: residual force tolerance"/>
+  <Param name="max_quasi_static" value="0" unit="1" doc="fail a point whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
+  <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
 
   <Step label="build">
     <BuildFiber element_radius="${element_radius}" fiber_length="${fiber_length}" fiber_springs="${fiber_springs}" position_jitter="1e-4"/>
@@ -31,8 +36,8 @@
   <ForceSensor file="force.csv" every="20000"
                quantities="hold.reaction,hold.strain,fiber.strain,alpha,kinetic_energy,elastic_energy,quasi_static"/>
 
-  <Step label="stretch" duration="${stretch_duration}+${settle}"/>
-  <Step label="activate" duration="${ramp_duration}+${settle}"/>
+  <Step label="stretch" duration="${stretch_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}"/>
+  <Step label="activate" duration="${ramp_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}"/>
 
   <SweepTable>
     <Column name="fiber_strain" unit="1" quantity="fiber.strain" step="activate"/>

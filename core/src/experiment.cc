@@ -57,6 +57,7 @@ const std::vector<HostElement>& host_elements() {
                   real_param("safety_factor", "0.5", "1", "auto time step = safety_factor * 2/omega_max"),
                   real_param("damping", "0", "1/s", "global viscous damping: dv/dt += -damping*v"),
                   int_param("check_every", "100", "steps between NaN and runaway checks"),
+                  real_param("mass_scaling", "0", "s", "raise element masses so the stable time step is at least this (0: physical masses)"),
                   string_param("plugin_path", "", "extra plugin folders or files, ':'-separated, relative to this file")}});
     e.push_back({"Param", "A named value, used as ${name} in any attribute; --set name=value overrides it.",
                  {string_param("name", "", "parameter name"),
@@ -68,7 +69,12 @@ const std::vector<HostElement>& host_elements() {
                   string_param("duration", "", "simulated duration in s (empty: a build step)"),
                   string_param("time_step", "", "overrides the Experiment's time_step"),
                   string_param("safety_factor", "", "overrides the Experiment's safety_factor"),
-                  string_param("damping", "", "overrides the Experiment's damping (1/s)")}});
+                  string_param("damping", "", "overrides the Experiment's damping (1/s)"),
+                  choice_param("solver", "dynamic", {"dynamic", "relax"}, "dynamic: explicit time integration; relax: FIRE to static equilibrium at each load level"),
+                  int_param("load_levels", "10", "relax: levels of the controls (hold, ramp) over the duration"),
+                  real_param("force_tolerance", "1e-6", "N", "relax: converged when max |f| on free elements is below this"),
+                  int_param("max_iterations", "1000000", "relax: iterations allowed per level"),
+                  real_param("max_quasi_static", "0", "1", "fail the run if kinetic/elastic energy exceeds this at the step's end (0: no check)")}});
     e.push_back({"SweepTable", "How `myodem sweep` tabulates its points: one Column each.", {}});
     e.push_back({"Column", "A column of the sweep table: a quantity at the end of a step, or an expression of earlier columns.",
                  {string_param("name", "", "column name"),
@@ -409,6 +415,8 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   experiment->name = root_values["name"].text.empty() ? file.stem().string() : root_values["name"].text;
   experiment->out_dir = root_values["out_dir"].text;
   experiment->check_every = static_cast<int>(root_values["check_every"].integer);
+  experiment->mass_scaling_time_step = root_values["mass_scaling"].real;
+  if (experiment->mass_scaling_time_step < 0) reader.fail(root_line, "Experiment", "mass_scaling", "must be >= 0");
   if (experiment->check_every < 1) reader.fail(root_line, "Experiment", "check_every", "must be >= 1");
   const std::string default_time_step = root_values["time_step"].text;
   const double default_safety = root_values["safety_factor"].real;
@@ -552,6 +560,15 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
           reader.fail(line, "Step", "safety_factor", "must be in (0, 1]");
         step.damping = v["damping"].given ? number_of("damping", v["damping"].text) : default_damping;
         if (!(step.damping >= 0)) reader.fail(line, "Step", "damping", "must be >= 0");
+        step.solver = v["solver"].text;
+        step.load_levels = static_cast<int>(v["load_levels"].integer);
+        if (step.load_levels < 1) reader.fail(line, "Step", "load_levels", "must be >= 1");
+        step.force_tolerance = v["force_tolerance"].real;
+        if (!(step.force_tolerance > 0)) reader.fail(line, "Step", "force_tolerance", "must be > 0");
+        step.max_iterations = v["max_iterations"].integer;
+        if (step.max_iterations < 1) reader.fail(line, "Step", "max_iterations", "must be >= 1");
+        step.max_quasi_static = v["max_quasi_static"].real;
+        if (step.max_quasi_static < 0) reader.fail(line, "Step", "max_quasi_static", "must be >= 0");
         if (!built)
           reader.fail(line, "Step", "", "time step '" + step.label +
                                             "' comes before any build step: put a <Step> without duration with a builder first");

@@ -38,6 +38,16 @@ struct StepSpec {
   double time_step = 0.0;      // s, when !auto_time_step
   double safety_factor = 0.5;  // auto time step = safety * 2/omega_max
   double damping = 0.0;        // global viscous damping (1/s)
+  // solver: "dynamic" (explicit time integration) or "relax" (FIRE: each of
+  // load_levels levels of the time-dependent controls is iterated to static
+  // equilibrium, max |f| on free elements < force_tolerance)
+  std::string solver = "dynamic";
+  int load_levels = 10;
+  double force_tolerance = 1e-6;      // N
+  long long max_iterations = 1000000; // per level
+  // quasi-static guard: the run fails if quasi_static exceeds this at the
+  // end of the step (0: no guard)
+  double max_quasi_static = 0.0;
   // plugins active in this step, in document order (indices into instances)
   std::vector<std::size_t> active;
   // plugins whose last active step this is (finish() after it)
@@ -73,6 +83,9 @@ struct Experiment {
   std::string name;
   std::filesystem::path out_dir;  // where run folders go (relative to cwd)
   int check_every = 100;          // steps between NaN / runaway checks
+  // mass scaling: element masses raised (where needed) so that the stable
+  // time step is at least this (s); 0: physical masses
+  double mass_scaling_time_step = 0.0;
   std::vector<ParamDecl> params;
   std::vector<std::unique_ptr<PluginInstance>> instances;
   std::vector<StepSpec> steps;

@@ -79,6 +79,10 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
   for (const auto& p : experiment.params)
     params[p.name] = {{"value", p.value}, {"unit", p.unit}, {"set_on_command_line", p.overridden}};
   j["threads"] = record.threads;
+  if (record.mass_scaling_time_step > 0)
+    j["mass_scaling"] = {{"time_step_s", record.mass_scaling_time_step},
+                         {"elements_scaled", record.mass_scaled_elements},
+                         {"added_mass_fraction", number(record.mass_added_fraction)}};
   j["model"] = {{"elements", record.elements}, {"bonds", record.bonds}};
   for (const auto& [family, count] : record.bonds_per_family) j["model"]["bonds_per_family"][family] = count;
   auto& steps = j["steps"];
@@ -93,6 +97,8 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
       st["time_steps"] = s.steps;
       st["time_step_s"] = number(s.time_step);
       st["time_step_auto"] = s.auto_time_step;
+      st["solver"] = s.solver;
+      if (s.solver == "relax") st["relaxation_iterations"] = s.iterations;
     }
     st["wall_seconds"] = number(s.wall_seconds);
     for (const auto& [name, value] : s.quantities) st["final"][name] = number(value);

@@ -2,6 +2,7 @@
 #include "simulation.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -150,20 +151,41 @@ void Simulation::check_state(const StepSpec& step) {
   }
 }
 
-void Simulation::run_time_step(std::size_t index) {
-  const StepSpec& step = experiment_.steps[index];
-  StepRecord rec;
-  rec.label = step.label;
-  rec.timed = true;
-  rec.start_time = context_.time;
-  context_.step_label = step.label;
-  context_.step_start = context_.time;
-  context_.step_duration = step.duration;
-  auto& seconds = record_.phase_seconds;
-  const auto wall0 = Clock::now();
+std::vector<double> Simulation::stiffness_per_element(const StepSpec& step) const {
+  std::vector<double> k(model_.element_count(), 0.0);
+  for (std::size_t i : step.active) experiment_.instances[i]->plugin->add_stiffness(model_, k);
+  return k;
+}
 
+void Simulation::apply_mass_scaling(const StepSpec& step) {
+  // raise m_i to 2 k_i (dt_target / (2 safety))^2 where it is below: the
+  // Gershgorin bound then allows dt_target on every element
+  State& s = model_.state();
+  const auto k = stiffness_per_element(step);
+  const double target = experiment_.mass_scaling_time_step;
+  const double factor = 2.0 * std::pow(target / (2.0 * step.safety_factor), 2.0);
+  double physical = 0.0, added = 0.0;
+  std::size_t scaled = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    physical += s.mass[i];
+    const double wanted = factor * k[i];
+    if (wanted > s.mass[i]) {
+      added += wanted - s.mass[i];
+      s.mass[i] = wanted;
+      s.inv_mass[i] = 1.0 / wanted;
+      ++scaled;
+    }
+  }
+  record_.mass_scaling_time_step = target;
+  record_.mass_scaled_elements = scaled;
+  record_.mass_added_fraction = physical > 0 ? added / physical : 0.0;
+  mass_scaled_ = true;
+}
+
+Simulation::PhaseLists Simulation::prepare_step(const StepSpec& step) {
+  auto& seconds = record_.phase_seconds;
+  PhaseLists lists;
   // init the plugins that start here, then build the phase lists once
-  std::vector<Plugin*> begin, pre, force, post, end;
   for (std::size_t i : step.active) {
     auto& instance = *experiment_.instances[i];
     if (!instance.initialised) {
@@ -178,38 +200,71 @@ void Simulation::run_time_step(std::size_t index) {
       seconds[static_cast<int>(HostPhase::kInit)] += std::chrono::duration<double>(Clock::now() - t0).count();
     }
     const PhaseMask m = instance.descriptor->phases;
-    if (m & kBeginStep) begin.push_back(instance.plugin.get());
-    if (m & kPreForce) pre.push_back(instance.plugin.get());
-    if (m & kForce) force.push_back(instance.plugin.get());
-    if (m & kPostForce) post.push_back(instance.plugin.get());
-    if (m & kEndOfStep) end.push_back(instance.plugin.get());
+    if (m & kBeginStep) lists.begin.push_back(instance.plugin.get());
+    if (m & kPreForce) lists.pre.push_back(instance.plugin.get());
+    if (m & kForce) lists.force.push_back(instance.plugin.get());
+    if (m & kPostForce) lists.post.push_back(instance.plugin.get());
+    if (m & kEndOfStep) lists.end.push_back(instance.plugin.get());
   }
-  State& s = model_.state();
-  std::vector<Index> prescribed;
+  const State& s = model_.state();
   for (std::size_t i = 0; i < s.size(); ++i)
-    if (s.prescribed[i]) prescribed.push_back(static_cast<Index>(i));
-
+    if (s.prescribed[i]) lists.prescribed.push_back(static_cast<Index>(i));
+  if (experiment_.mass_scaling_time_step > 0 && !mass_scaled_) apply_mass_scaling(step);
   // time step
-  double dt = step.time_step;
+  lists.dt = step.time_step;
   if (step.auto_time_step) {
-    std::vector<double> k(s.size(), 0.0);
-    for (std::size_t i : step.active) experiment_.instances[i]->plugin->add_stiffness(model_, k);
-    dt = stable_time_step(s, k, step.safety_factor);
-    if (!(dt > 0))
+    lists.dt = stable_time_step(s, stiffness_per_element(step), step.safety_factor);
+    if (!(lists.dt > 0))
       throw Error(experiment_.file.string() + ":" + std::to_string(step.line) + ": <Step>: attribute 'time_step': "
                   "'auto' needs springs: no plugin of step '" + step.label + "' adds stiffness; give a time_step");
   }
-  const auto nsteps = static_cast<std::uint64_t>(std::ceil(step.duration / dt - 1e-9));
-  dt = step.duration / static_cast<double>(nsteps);
+  return lists;
+}
+
+void Simulation::run_time_step(std::size_t index) {
+  const StepSpec& step = experiment_.steps[index];
+  StepRecord rec;
+  rec.label = step.label;
+  rec.timed = true;
+  rec.solver = step.solver;
+  rec.start_time = context_.time;
+  context_.step_label = step.label;
+  context_.step_start = context_.time;
+  context_.step_duration = step.duration;
+  const auto wall0 = Clock::now();
+  PhaseLists lists = prepare_step(step);
+  if (contacts_.enabled()) contacts_.refresh(model_);
+  if (step.solver == "relax") run_relaxation(step, lists, rec);
+  else run_dynamics(step, lists, rec);
+  rec.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
+  record_step_end(rec);
+  record_.steps.push_back(rec);
+  if (step.max_quasi_static > 0) {
+    const double q = rec.quasi_static();
+    if (!(q <= step.max_quasi_static)) {
+      std::ostringstream msg;
+      msg << "step '" << step.label << "' is not quasi-static at its end: kinetic/elastic energy " << q
+          << " > max_quasi_static " << step.max_quasi_static
+          << "; lengthen the step (slower stretch or ramp) or add damping";
+      throw RunFailure(msg.str());
+    }
+  }
+}
+
+void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec) {
+  auto& seconds = record_.phase_seconds;
+  State& s = model_.state();
+  const auto nsteps = static_cast<std::uint64_t>(std::ceil(step.duration / lists.dt - 1e-9));
+  const double dt = step.duration / static_cast<double>(nsteps);
   context_.dt = dt;
   rec.time_step = dt;
   rec.auto_time_step = step.auto_time_step;
-  if (contacts_.enabled()) contacts_.refresh(model_);
 
   const int sample_every = record_.timing_sample_every;
   const double t_start = context_.time;
   progress_.begin(step.label, nsteps, t_start, step.duration);
-  for (std::uint64_t n = 0; n < nsteps; ++n) {
+  std::uint64_t n = 0;
+  for (n = 0; n < nsteps; ++n) {
     const bool timed = (context_.step % sample_every) == 0;
     auto mark = timed ? Clock::now() : Clock::time_point{};
     auto lap = [&](HostPhase phase) {
@@ -218,24 +273,24 @@ void Simulation::run_time_step(std::size_t index) {
       seconds[static_cast<int>(phase)] += std::chrono::duration<double>(now - mark).count() * sample_every;
       mark = now;
     };
-    for (Plugin* p : begin) p->begin_step(context_);
+    for (Plugin* p : lists.begin) p->begin_step(context_);
     lap(HostPhase::kBeginStep);
     clear_forces(s, context_.threads);
     lap(HostPhase::kClearForces);
     contacts_.update(model_);
     lap(HostPhase::kContacts);
-    for (Plugin* p : pre) p->pre_force(context_);
+    for (Plugin* p : lists.pre) p->pre_force(context_);
     lap(HostPhase::kPreForce);
-    for (Plugin* p : force) p->force(context_);
+    for (Plugin* p : lists.force) p->force(context_);
     lap(HostPhase::kForce);
-    for (Plugin* p : post) p->post_force(context_);
+    for (Plugin* p : lists.post) p->post_force(context_);
     lap(HostPhase::kPostForce);
-    integrate_symplectic_euler(s, dt, step.damping, prescribed, context_.threads);
+    integrate_symplectic_euler(s, dt, step.damping, lists.prescribed, context_.threads);
     ++context_.step;
     // exact step ends, no drift from summing dt
     context_.time = t_start + step.duration * (static_cast<double>(n + 1) / static_cast<double>(nsteps));
     lap(HostPhase::kIntegrate);
-    for (Plugin* p : end) p->end_of_step(context_);
+    for (Plugin* p : lists.end) p->end_of_step(context_);
     lap(HostPhase::kEndOfStep);
     // every check_every steps, at the last one, and early on at steps
     // 1, 2, 4, 8, ... (a far too large time step shows at once)
@@ -245,14 +300,147 @@ void Simulation::run_time_step(std::size_t index) {
       check_state(step);
     lap(HostPhase::kChecks);
     progress_.tick(n + 1, context_.time);
-    if (context_.stop_requested) break;
+    if (context_.stop_requested) {
+      ++n;
+      break;
+    }
   }
-  progress_.end(nsteps, context_.time);
-  rec.steps = nsteps;
-  record_.total_steps += nsteps;
-  rec.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
-  record_step_end(rec);
-  record_.steps.push_back(rec);
+  progress_.end(n, context_.time);
+  rec.steps = n;
+  record_.total_steps += n;
+}
+
+void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, StepRecord& rec) {
+  // FIRE (Bitzek et al. 2006) at each load level, with fictitious masses
+  // proportional to each element's stiffness (a diagonal preconditioner:
+  // every element then has the same stable step) and no damping
+  State& s = model_.state();
+  const std::vector<double> k = stiffness_per_element(step);
+  const std::vector<double> physical_mass = s.mass, physical_inv_mass = s.inv_mass;
+  const double dt0 = 1.0;  // fictitious time unit: m_i = 2 k_i dt0^2
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (k[i] > 0) {
+      s.mass[i] = 2.0 * k[i] * dt0 * dt0;
+      s.inv_mass[i] = 1.0 / s.mass[i];
+    }
+  }
+  // FIRE constants (Bitzek et al.)
+  const int n_min = 5;
+  const double f_inc = 1.1, f_dec = 0.5, alpha_start = 0.1, f_alpha = 0.99;
+  // omega_max^2 <= max 2 k_i / m_i = 1/dt0^2: stable below 2 dt0
+  const double dt_max = 1.0 * dt0, dt_start = 0.1 * dt0;
+  std::vector<char> free(s.size(), 1);
+  for (Index i : lists.prescribed) free[i] = 0;
+
+  const double t_start = context_.time;
+  context_.relaxing = true;
+  rec.time_step = 0;
+  rec.auto_time_step = false;
+  std::uint64_t iterations = 0;
+  progress_.begin(step.label, static_cast<std::uint64_t>(step.load_levels), t_start, step.duration);
+  auto restore = [&] {
+    s.mass = physical_mass;
+    s.inv_mass = physical_inv_mass;
+    context_.relaxing = false;
+  };
+  try {
+    for (int level = 1; level <= step.load_levels; ++level) {
+      context_.time = t_start + step.duration * level / step.load_levels;
+      double dt = dt_start, alpha = alpha_start;
+      int positive = 0;
+      double previous_v2 = 0.0;
+      bool converged = false;
+      for (long long it = 0; it < step.max_iterations; ++it) {
+        context_.dt = dt;
+        for (Plugin* p : lists.begin) p->begin_step(context_);
+        clear_forces(s, context_.threads);
+        contacts_.update(model_);
+        for (Plugin* p : lists.pre) p->pre_force(context_);
+        for (Plugin* p : lists.force) p->force(context_);
+        for (Plugin* p : lists.post) p->post_force(context_);
+        // residual and power over the free elements
+        double residual2 = 0.0, power = 0.0, v2 = 0.0, f2 = 0.0;
+        for (std::size_t i = 0; i < s.size(); ++i) {
+          if (!free[i]) continue;
+          const double fi2 = s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i];
+          residual2 = std::max(residual2, fi2);
+          f2 += fi2;
+          v2 += s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i];
+          power += s.fx[i] * s.vx[i] + s.fy[i] * s.vy[i] + s.fz[i] * s.fz[i];
+        }
+        // the prescribed elements must also have reached their place: their
+        // velocity (set by the constraint) is then zero
+        bool placed = true;
+        for (Index i : lists.prescribed) {
+          const double jump = dt * std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+          if (jump > 1e-9 * s.radius[i]) placed = false;
+        }
+        if (std::sqrt(residual2) < step.force_tolerance && placed && it > 0) {
+          converged = true;
+          break;
+        }
+        if (!std::isfinite(residual2)) throw RunFailure("relaxation diverged (NaN force) in step '" + step.label + "'");
+        // FIRE: steer the velocity towards the force when the motion goes
+        // downhill (power > 0), stop it otherwise; then one step of motion
+        // with the dt the constraints saw; the new dt applies from the next
+        // kinetic damping on top of FIRE: a kinetic energy that falls means
+        // the motion has passed an energy minimum along its path; stop it
+        // there too (with the stiffness-proportional masses every element
+        // has the same frequency, and FIRE alone can circle forever with
+        // power > 0)
+        const bool downhill = power > 0;
+        const bool past_peak = v2 < previous_v2;
+        previous_v2 = v2;
+        if (downhill && !past_peak) {
+          const double mix = f2 > 0 ? alpha * std::sqrt(v2 / f2) : 0.0;
+          for (std::size_t i = 0; i < s.size(); ++i) {
+            if (!free[i]) continue;
+            s.vx[i] = (1 - alpha) * s.vx[i] + mix * s.fx[i];
+            s.vy[i] = (1 - alpha) * s.vy[i] + mix * s.fy[i];
+            s.vz[i] = (1 - alpha) * s.vz[i] + mix * s.fz[i];
+          }
+        } else {
+          for (std::size_t i = 0; i < s.size(); ++i)
+            if (free[i]) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
+        }
+        integrate_symplectic_euler(s, dt, 0.0, lists.prescribed, context_.threads);
+        if (past_peak && downhill) {
+          // kinetic damping only: the step size stays
+        } else if (downhill) {
+          if (++positive > n_min) {
+            dt = std::min(dt * f_inc, dt_max);
+            alpha *= f_alpha;
+          }
+        } else {
+          positive = 0;
+          dt *= f_dec;
+          alpha = alpha_start;
+        }
+        ++iterations;
+        ++context_.step;
+      }
+      if (!converged) {
+        std::ostringstream msg;
+        msg << "relaxation did not converge in step '" << step.label << "' at load level " << level << "/"
+            << step.load_levels << " after " << step.max_iterations
+            << " iterations; raise max_iterations or force_tolerance (" << step.force_tolerance << " N)";
+        throw RunFailure(msg.str());
+      }
+      // the level is in equilibrium: no motion left
+      for (std::size_t i = 0; i < s.size(); ++i) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
+      for (Plugin* p : lists.end) p->end_of_step(context_);
+      progress_.tick(static_cast<std::uint64_t>(level) * 256, context_.time);
+    }
+  } catch (...) {
+    restore();
+    throw;
+  }
+  restore();
+  progress_.end(static_cast<std::uint64_t>(step.load_levels), context_.time);
+  context_.time = t_start + step.duration;
+  rec.steps = iterations;
+  rec.iterations = iterations;
+  record_.total_steps += iterations;
 }
 
 const RunRecord& Simulation::run() {

@@ -40,7 +40,13 @@ struct StepRecord {
   double time_step = 0;                  // s
   bool auto_time_step = false;
   double wall_seconds = 0;
+  std::string solver;                        // dynamic | relax (time steps)
+  std::uint64_t iterations = 0;              // relax: FIRE iterations
   std::map<std::string, double> quantities;  // every quantity at the step's end
+  double quasi_static() const {
+    auto it = quantities.find("quasi_static");
+    return it == quantities.end() ? 0.0 : it->second;
+  }
 };
 
 struct RunRecord {
@@ -61,6 +67,9 @@ struct RunRecord {
   std::size_t contact_memory_bytes = 0;
   std::size_t elements = 0, bonds = 0;
   int threads = 1;
+  double mass_scaling_time_step = 0;  // s, 0: none
+  std::size_t mass_scaled_elements = 0;
+  double mass_added_fraction = 0;     // added mass / physical mass
   std::map<std::string, std::size_t> bonds_per_family;
   std::vector<std::string> outputs;  // files written in the run folder
 };
@@ -90,8 +99,18 @@ class Simulation {
   std::string profile_table() const;
 
  private:
+  struct PhaseLists {
+    std::vector<Plugin*> begin, pre, force, post, end;
+    std::vector<Index> prescribed;
+    double dt = 0;  // the step's (auto) time step before rounding to the duration
+  };
   void run_build_step(std::size_t index);
   void run_time_step(std::size_t index);
+  PhaseLists prepare_step(const StepSpec& step);
+  void run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
+  void run_relaxation(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
+  std::vector<double> stiffness_per_element(const StepSpec& step) const;
+  void apply_mass_scaling(const StepSpec& step);
   void check_state(const StepSpec& step);
   void record_step_end(StepRecord& rec);
   void write_run_json();
@@ -104,6 +123,7 @@ class Simulation {
   Context context_;
   RunRecord record_;
   Progress progress_;
+  bool mass_scaled_ = false;
 };
 
 // Writes run.json (nlohmann::json).

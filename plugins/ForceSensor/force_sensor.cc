@@ -110,7 +110,8 @@ class ForceSensor final : public myodem::Plugin {
     const bool periodic = ctx.step % static_cast<std::uint64_t>(config_.every) == 0;
     const bool last_of_step =
         ctx.time + 0.5 * ctx.dt >= ctx.step_start + ctx.step_duration;
-    if (periodic || last_of_step) write_row(ctx);
+    // a relaxation step calls this once per converged load level
+    if (periodic || last_of_step || ctx.relaxing) write_row(ctx);
   }
 
   void finish(Context&) override {

@@ -164,8 +164,9 @@ class IsometricHold final : public myodem::Plugin {
     double* velocity[3] = {s.vx.data(), s.vy.data(), s.vz.data()};
     const double* position[3] = {s.px.data(), s.py.data(), s.pz.data()};
 
-    // the step goes from t_n to t_n + dt: aim at d(t_n + dt)
-    const double next_displacement = displacement_at(ctx.time + ctx.dt);
+    // the step goes from t_n to t_n + dt: aim at d(t_n + dt); in a
+    // relaxation step time stands still: aim at d(t)
+    const double next_displacement = displacement_at(ctx.relaxing ? ctx.time : ctx.time + ctx.dt);
     const double inv_dt = 1.0 / ctx.dt;
 
     // moving set: record the cancelled force, then impose the motion
@@ -178,7 +179,16 @@ class IsometricHold final : public myodem::Plugin {
         velocity[c][i] = 0.0;
       }
       const double target = moving_start_[k] + direction_ * next_displacement;
-      velocity[axis][i] = (target - position[axis][i]) * inv_dt;
+      double move = target - position[axis][i];
+      // relaxing: time stands still and the target may be a whole load
+      // level away; approach it by at most 5% of the element radius times
+      // the (fictitious, <= 1) step an iteration so that the free elements
+      // follow (a jump past a neighbour would turn a spring inside out)
+      if (ctx.relaxing) {
+        const double limit = 0.05 * s.radius[i] * std::min(1.0, ctx.dt);
+        move = std::clamp(move, -limit, limit);
+      }
+      velocity[axis][i] = move * inv_dt;
     }
 
     // fixed set: record, then hold still

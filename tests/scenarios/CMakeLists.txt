@@ -1,1 +1,2 @@
 myodem_add_test(test_single_fiber SOURCES test_single_fiber.cc LABELS scenarios)
+myodem_add_test(test_quasi_static SOURCES test_quasi_static.cc LABELS scenarios)

@@ -72,6 +72,14 @@ struct Context {
   std::filesystem::path run_dir;  // the run folder (sensors write here)
   // Sets if the model is to stop after this step (a sensor's criterion met).
   bool stop_requested = false;
+  // True in a relaxation step (solver="relax"): time stands still at each
+  // load level while the free elements are iterated to equilibrium.
+  // Controls evaluate at `time`; constraints put their elements where they
+  // belong at `time` (not time + dt); sensors' end_of_step runs once per
+  // converged level, and they should sample every level. dt is then a
+  // fictitious step in (0, 1]: a constraint that moves its elements should
+  // move them by at most a small fraction of their size times dt per call.
+  bool relaxing = false;
   // Threads a plugin may use inside one phase (myodem run --threads N).
   // Known from init() on; use run_tasks() to spread work over them.
   int threads = 1;
