@@ -1,0 +1,253 @@
+// BuildEquivalentMTC (paper Figure 4, architectures 2-4) through the host, at
+// a coarse resolution: 16 fibers for the parallelepipeds (4 x 4), 32 for the
+// cylinder (a disk grid of 4 + 8 + 4 + 8 + 8 fibers), element_radius auto.
+// Each model is built and run for one 1e-6 s time step with a BondSpring on
+// every family; the checks read the model the host holds.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "test_support.h"
+
+namespace myodem {
+namespace {
+
+constexpr double kL = 0.134, kT = 0.0134, kW = 0.0121, kWt = 0.0067;  // m, paper 2.3
+const char* kFamilies[] = {"fiber", "ecm", "ecm_axial", "tendon", "mtj", "epimysium", "tendon_epimysium"};
+
+// An experiment: the builder (attributes `builder`), a BondSpring per family
+// with the paper's moduli (epimysium: ours, the paper gives none), one time
+// step of 1e-6 s.
+std::string experiment(const std::string& builder) {
+  return R"(<Experiment format="1" name="mtc">
+  <Step label="build">
+    <BuildEquivalentMTC )" +
+         builder + R"(/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
+  <BondSpring family="ecm" young_modulus="0.1e6"/>
+  <BondSpring family="ecm_axial" young_modulus="0.1e6"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <BondSpring family="mtj" young_modulus="400e6"/>
+  <BondSpring family="epimysium" young_modulus="1e6"/>
+  <BondSpring family="tendon_epimysium" young_modulus="800e6"/>
+  <Step label="step" duration="1e-6" time_step="1e-6"/>
+</Experiment>)";
+}
+
+struct Case {
+  std::string name, shape;
+  double angle;
+  int fibers;
+};
+
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
+class EquivalentMTC : public ::testing::TestWithParam<Case> {};
+
+double extent(const std::vector<double>& v, const std::vector<Index>& ids, double* lo = nullptr) {
+  double a = INFINITY, b = -INFINITY;
+  for (Index i : ids) {
+    a = std::min(a, v[i]);
+    b = std::max(b, v[i]);
+  }
+  if (lo) *lo = a;
+  return b - a;
+}
+
+Index find_root(std::vector<Index>& parent, Index i) {
+  while (parent[i] != i) i = parent[i] = parent[parent[i]];
+  return i;
+}
+
+TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
+  const Case& c = GetParam();
+  test::TempDir dir{"mtc_" + c.name};
+  const auto file = dir / "mtc.xml";
+  test::write_text(file, experiment("shape=\"" + c.shape + "\" fiber_angle=\"" + std::to_string(c.angle) +
+                                    "\" fibers=\"" + std::to_string(c.fibers) + "\""));
+  auto run = test::run_experiment(file, {}, dir / "run");
+  ASSERT_EQ(run.record().status, "completed") << run.record().message;
+  const Model& model = run.model();
+  const State& s = model.state();
+  const std::size_t n = model.element_count();
+  ASSERT_GT(n, 0u);
+  const double r = s.radius[0];
+  const bool cylinder = c.shape == "cylinder";
+  const double theta = c.angle * M_PI / 180.0;
+
+  // fiber count
+  ASSERT_EQ(model.fibers().size(), static_cast<std::size_t>(c.fibers));
+
+  // named sets, all non-empty; fiber_<k> is fiber k
+  for (const char* name : {"tendon_bottom", "tendon_top", "tendon", "fibers", "epimysium", "mtj"}) {
+    ASSERT_TRUE(model.has_set(name)) << name;
+    EXPECT_FALSE(model.set(name).empty()) << name;
+  }
+  for (int k = 0; k < c.fibers; ++k) {
+    const std::string name = "fiber_" + std::to_string(k);
+    ASSERT_TRUE(model.has_set(name)) << name;
+    EXPECT_EQ(model.set(name), model.fibers()[k]) << name;
+    EXPECT_GE(model.fibers()[k].size(), 2u);
+  }
+  for (const char* f : kFamilies) {
+    ASSERT_TRUE(model.has_bond_family(f)) << f;
+    EXPECT_GT(model.find_bond_family(f).size(), 0u) << f;
+  }
+  EXPECT_EQ(model.set("mtj").size(), 2u * c.fibers);  // both ends of every fiber
+
+  // overall dimensions, within one element size (2r), from element surfaces
+  std::vector<Index> all(n);
+  std::iota(all.begin(), all.end(), Index{0});
+  const auto& fibers = model.set("fibers");
+  const auto& tendon = model.set("tendon");
+  double z_lo = 0.0;
+  EXPECT_NEAR(extent(s.z0, all, &z_lo) + 2 * r, kL + 2 * kT, 2 * r);  // global length
+  EXPECT_NEAR(z_lo - r, 0.0, 2 * r);                                  // starts at z = 0
+  double fz_lo = 0.0;
+  EXPECT_NEAR(extent(s.z0, fibers, &fz_lo) + 2 * r, kL, 2 * r);       // muscle length
+  EXPECT_NEAR(fz_lo - r, kT, 2 * r);                                  // after the bottom tendon
+  // widths along y (unaffected by the angle): square side, or the diameter
+  // of equal area (cylinder: the bundle's perpendicular section is
+  // W^2 cos(a), so that the z-section keeps W^2)
+  const double muscle_y = cylinder ? 2 * kW * std::sqrt(std::cos(theta) / M_PI) : kW;
+  const double tendon_y = cylinder ? 2 * kWt / std::sqrt(M_PI) : kWt;
+  EXPECT_NEAR(extent(s.y0, fibers) + 2 * r, muscle_y, 2 * r);
+  EXPECT_NEAR(extent(s.y0, tendon) + 2 * r, tendon_y, 2 * r);
+  // the central z-section along x: W (prism) or the ellipse's axis
+  {
+    std::vector<Index> slab;
+    const double z_mid = kT + 0.5 * kL;
+    for (Index i : fibers)
+      if (std::fabs(s.z0[i] - z_mid) <= 1.5 * r) slab.push_back(i);
+    ASSERT_FALSE(slab.empty());
+    const double muscle_x = cylinder ? muscle_y / std::cos(theta) : kW;
+    EXPECT_NEAR(extent(s.x0, slab) + 2 * r, muscle_x, 2 * r + 3 * r * std::tan(theta));
+  }
+  // the grips are the end layers
+  for (Index i : model.set("tendon_bottom")) EXPECT_NEAR(s.z0[i], z_lo, 1e-12);
+  for (Index i : model.set("tendon_top")) EXPECT_NEAR(s.z0[i], z_lo + extent(s.z0, all), 1e-12);
+  EXPECT_NEAR(run.final("build", "mtc.length"), extent(s.z0, all), 1e-12);
+
+  // built mean fiber angle (end to end against z) equal to the nominal one
+  double sum = 0.0, shortest = INFINITY, longest = 0.0;
+  for (const auto& f : model.fibers()) {
+    const double dx = s.x0[f.back()] - s.x0[f.front()], dy = s.y0[f.back()] - s.y0[f.front()],
+                 dz = s.z0[f.back()] - s.z0[f.front()];
+    const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
+    sum += std::acos(dz / length) * 180.0 / M_PI;
+    shortest = std::min(shortest, length);
+    longest = std::max(longest, length);
+  }
+  EXPECT_NEAR(sum / c.fibers, c.angle, 0.5);
+  if (cylinder && c.angle > 0) {
+    EXPECT_LT(shortest, longest - r);  // shorter fibers at the external surface
+  } else {
+    EXPECT_NEAR(shortest, longest, 1e-12);  // every fiber spans the muscle
+  }
+
+  // no two elements overlap: centres at least 2r apart (no tolerance but
+  // rounding), all pairs
+  double closest = INFINITY;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const double dx = s.x0[j] - s.x0[i], dy = s.y0[j] - s.y0[i], dz = s.z0[j] - s.z0[i];
+      closest = std::min(closest, dx * dx + dy * dy + dz * dz);
+    }
+  EXPECT_GE(std::sqrt(closest), 2 * r * (1 - 1e-9));
+
+  // every element bonded, and the bond graph connected through all families
+  std::vector<Index> parent(n);
+  std::iota(parent.begin(), parent.end(), Index{0});
+  std::vector<int> degree(n, 0);
+  for (const char* name : kFamilies) {
+    const BondFamily& f = model.find_bond_family(name);
+    for (std::size_t b = 0; b < f.size(); ++b) {
+      ++degree[f.first[b]];
+      ++degree[f.second[b]];
+      parent[find_root(parent, f.first[b])] = find_root(parent, f.second[b]);
+    }
+  }
+  EXPECT_EQ(std::count(degree.begin(), degree.end(), 0), 0) << "unbonded elements";
+  const Index root = find_root(parent, 0);
+  std::size_t apart = 0;
+  for (Index i = 0; i < n; ++i) apart += find_root(parent, i) != root;
+  EXPECT_EQ(apart, 0u) << "elements not connected to element 0";
+
+  // ecm_axial are within 30 degrees of the fibers, ecm beyond, both between
+  // different fibers
+  const double t[3] = {std::sin(theta), 0.0, std::cos(theta)};
+  for (const char* name : {"ecm", "ecm_axial"}) {
+    const BondFamily& f = model.find_bond_family(name);
+    const bool axial = std::string(name) == "ecm_axial";
+    for (std::size_t b = 0; b < f.size(); ++b) {
+      const Index i = f.first[b], j = f.second[b];
+      const double d[3] = {s.x0[j] - s.x0[i], s.y0[j] - s.y0[i], s.z0[j] - s.z0[i]};
+      const double cosine = std::fabs(d[0] * t[0] + d[2] * t[2]) / f.rest_length[b];
+      ASSERT_EQ(cosine > std::cos(M_PI / 6), axial) << name << " bond " << b;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shapes, EquivalentMTC,
+                         ::testing::Values(Case{"parallelepiped_0", "parallelepiped", 0.0, 16},
+                                           Case{"parallelepiped_20", "parallelepiped", 20.0, 16},
+                                           Case{"cylinder_20", "cylinder", 20.0, 32}),
+                         [](const auto& info) { return info.param.name; });
+
+// The paper's resolution: 400 fibers (a 20 x 20 grid), built in < 5 s (with
+// one time step without forces: the host needs one).
+TEST(EquivalentMTCDefault, Builds400FibersQuickly) {
+  test::TempDir dir{"mtc_default"};
+  const auto file = dir / "mtc.xml";
+  test::write_text(file, R"(<Experiment format="1" name="mtc">
+  <Step label="build"><BuildEquivalentMTC/></Step>
+  <Step label="step" duration="1e-6" time_step="1e-6"/>
+</Experiment>)");
+  const auto t0 = std::chrono::steady_clock::now();
+  auto run = test::run_experiment(file, {}, dir / "run");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_EQ(run.record().status, "completed") << run.record().message;
+  EXPECT_EQ(run.model().fibers().size(), 400u);
+  EXPECT_LT(seconds, 5.0);
+}
+
+// Impossible parameters are refused before anything runs, naming the parameter.
+TEST(EquivalentMTCErrors, RefusesImpossibleParametersNamingThem) {
+  struct Bad {
+    std::string attributes, param, says;
+  };
+  const Bad cases[] = {
+      {"tendon_width=\"0.013\"", "tendon_width", "wider than the muscle"},
+      {"fibers=\"399\"", "fibers", "perfect square"},
+      {"shape=\"cylinder\" fibers=\"399\"", "fibers", "not realisable"},
+      {"fiber_angle=\"90\"", "fiber_angle", "[0, 90)"},
+      {"shape=\"cylinder\" fiber_angle=\"-5\"", "fiber_angle", "[0, 90)"},
+      {"fiber_angle=\"89.99\"", "fiber_angle", "limit 3e7"},
+      {"element_radius=\"0.5e-3\"", "element_radius", "overlap"},
+      {"shape=\"cylinder\" element_radius=\"0.5e-3\"", "element_radius", "overlap"},
+  };
+  test::TempDir dir{"mtc_errors"};
+  for (const Bad& bad : cases) {
+    SCOPED_TRACE(bad.attributes);
+    const auto file = dir / "bad.xml";
+    test::write_text(file, experiment(bad.attributes));
+    try {
+      load_experiment(file, {}, test::registry());
+      ADD_FAILURE() << "accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.element(), "BuildEquivalentMTC") << e.what();
+      EXPECT_EQ(e.attribute(), bad.param) << e.what();
+      EXPECT_NE(std::string(e.what()).find(bad.says), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace myodem
