@@ -1,5 +1,7 @@
 myodem_add_test(test_laws SOURCES test_laws.cc LABELS plugins)
 myodem_add_test(test_contacts SOURCES test_contacts.cc LABELS plugins)
 myodem_add_test(test_bond_spring SOURCES test_bond_spring.cc LABELS plugins)
+myodem_add_test(test_outputs SOURCES test_outputs.cc LABELS plugins)
+target_link_libraries(test_outputs PRIVATE LibXml2::LibXml2)
 myodem_add_test(test_pennate_mtc SOURCES test_pennate_mtc.cc LABELS plugins)
 myodem_add_test(test_equivalent_mtc SOURCES test_equivalent_mtc.cc LABELS plugins)
