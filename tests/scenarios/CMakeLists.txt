@@ -1,2 +1,3 @@
 myodem_add_test(test_single_fiber SOURCES test_single_fiber.cc LABELS scenarios)
 myodem_add_test(test_quasi_static SOURCES test_quasi_static.cc LABELS scenarios)
+myodem_add_test(test_architectures SOURCES test_architectures.cc LABELS scenarios)

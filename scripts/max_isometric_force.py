@@ -1,0 +1,155 @@
+#!/usr/bin/env python3
+"""Maximal isometric force (alpha = 1, held at 0% global strain) of every
+architecture of the paper's Figure 4, beside the paper's Figure 8a, and of
+the pennate MTC at 10-40 degrees: one table and one bar chart.
+
+  python3 scripts/max_isometric_force.py                   # coarse models (minutes)
+  python3 scripts/max_isometric_force.py --resolution paper  # 400 fibers (see below)
+
+Each architecture is one `myodem run` of its scenario in xml_scenarios/ with
+strain=0 (no stretch) and the activation ramp; the force is hold.reaction at
+the end of the activation. Since a coarse model has fewer fibers than the
+paper's 400, the table also gives the force per fiber relative to Fmax
+(F / (fibers x 0.3 N)), the quantity that compares across resolutions; the
+paper's values are converted the same way (400 x 0.3 N = 120 N).
+
+--resolution paper runs the 400-fiber models (1e5 elements, 1e6 springs, a
+time step of about 1e-7 s): with the dynamic solver one point is about 1e8
+steps, far too long for one machine; it is here for when the quasi-static
+solvers make it practical (see the performance issue).
+"""
+import argparse
+import concurrent.futures
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+FMAX = 0.3  # N per fiber
+
+# architecture, scenario, paper value (N), coarse overrides, paper overrides
+COARSE_TIMING = {"stretch_duration": "0.01", "settle": "0.02", "ramp_duration": "0.1",
+                 "max_quasi_static": "1e-3"}
+ARCHITECTURES = [
+    ("1 fiber + tendons", "single_fiber_isometric.xml", 0.3, {"fiber_springs": None}, 1),
+    ("parallelepiped, aligned", "mtc_parallelepiped_aligned.xml", 104.1, {"fibers": "16"}, 400),
+    ("parallelepiped, 20 deg", "mtc_parallelepiped_angled.xml", 68.8, {"fibers": "16"}, 400),
+    ("cylinder, 20 deg", "mtc_cylinder_angled.xml", 37.3, {"fibers": "32"}, 400),
+]
+PENNATE_COARSE = {"fibers": "24", "element_radius": "1e-3", "aponeurosis_layers": "1", "finger_length": "1"}
+
+
+def run_one(myodem, scenario, overrides, folder):
+    cmd = [myodem, "run", os.path.join(ROOT, "xml_scenarios", scenario), "--quiet", "--force", "--out", folder,
+           "--set", "strain=0"]
+    for k, v in overrides.items():
+        if v is not None:
+            cmd += ["--set", f"{k}={v}"]
+    done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    with open(os.path.join(folder, "run.json")) as f:
+        j = json.load(f)
+    if j["status"] != "completed":
+        return None, j.get("message", "failed"), j
+    final = j["steps"][-1]["final"]
+    return final["hold.reaction"], "", j
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", default=os.path.join(ROOT, "build"))
+    ap.add_argument("--resolution", choices=["coarse", "paper"], default="coarse")
+    ap.add_argument("--angles", default="10,20,30,40", help="pennation angles (deg)")
+    ap.add_argument("--out", default=os.path.join(ROOT, "runs", "max_isometric_force"))
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--force", action="store_true", help="replace --out if it exists")
+    args = ap.parse_args()
+    myodem = os.path.join(args.build, "bin", "myodem")
+    if not os.path.exists(myodem):
+        sys.exit(f"{myodem}: not built (run scripts/build.sh)")
+    if os.path.exists(args.out) and os.listdir(args.out):
+        if not args.force:
+            sys.exit(f"{args.out}: exists and is not empty; nothing was overwritten (use --force or --out)")
+        shutil.rmtree(args.out)
+    os.makedirs(os.path.join(args.out, "runs"))
+
+    jobs = []
+    for name, scenario, paper, coarse, paper_fibers in ARCHITECTURES:
+        overrides = dict(COARSE_TIMING) if args.resolution == "coarse" else {}
+        if args.resolution == "coarse":
+            overrides.update(coarse)
+        fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
+        jobs.append((name, scenario, paper, overrides, fibers))
+    for angle in [a for a in args.angles.split(",") if a]:
+        overrides = dict(COARSE_TIMING, **PENNATE_COARSE) if args.resolution == "coarse" else {}
+        overrides["angle"] = angle
+        fibers = int(overrides.get("fibers", 400))
+        jobs.append((f"pennate, {angle} deg", "pennate_mtc.xml", None, overrides, fibers))
+
+    print(f"maximal isometric force, {args.resolution} resolution, {len(jobs)} runs, {args.jobs} at a time")
+    rows = []
+    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        futures = {}
+        for k, (name, scenario, paper, overrides, fibers) in enumerate(jobs):
+            folder = os.path.join(args.out, "runs", f"{k:02d}_" + name.replace(" ", "_").replace(",", ""))
+            futures[pool.submit(run_one, myodem, scenario, overrides, folder)] = (name, scenario, paper, fibers, folder)
+        for future in concurrent.futures.as_completed(futures):
+            name, scenario, paper, fibers, folder = futures[future]
+            force, message, j = future.result()
+            print(f"  {name:26s} {'failed: ' + message if force is None else f'{force:.4g} N'}")
+            rows.append((name, scenario, fibers, force, paper, j["model"]["elements"], j["model"]["bonds"],
+                         j["timings"]["wall_seconds"], folder))
+    order = {job[0]: k for k, job in enumerate(jobs)}
+    rows.sort(key=lambda r: order[r[0]])
+
+    table = os.path.join(args.out, "table.csv")
+    with open(table, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["architecture", "fibers", "elements", "bonds", "F_max [N]", "F_max / (fibers x Fmax) [1]",
+                    "paper F_max [N]", "paper F_max / (400 x Fmax) [1]", "deviation of the ratio [%]",
+                    "wall time [s]", "run folder"])
+        for name, scenario, fibers, force, paper, ne, nb, wall, folder in rows:
+            ratio = force / (fibers * FMAX) if force is not None else float("nan")
+            paper_fibers = 1 if scenario == "single_fiber_isometric.xml" else 400
+            paper_ratio = paper / (paper_fibers * FMAX) if paper is not None else float("nan")
+            dev = 100.0 * (ratio - paper_ratio) / paper_ratio if paper is not None and force is not None else float("nan")
+            w.writerow([name, fibers, ne, nb, "nan" if force is None else f"{force:.6g}", f"{ratio:.4f}",
+                        "" if paper is None else paper, "" if paper is None else f"{paper_ratio:.4f}",
+                        "" if paper is None else f"{dev:+.1f}", f"{wall:.1f}", os.path.relpath(folder, args.out)])
+
+    # bar chart: the ratio per architecture, ours beside the paper's
+    data = os.path.join(args.out, "max_isometric_force.dat")
+    with open(data, "w") as f:
+        f.write("# architecture ours paper\n")
+        for name, scenario, fibers, force, paper, *_ in rows:
+            paper_fibers = 1 if scenario == "single_fiber_isometric.xml" else 400
+            ours = force / (fibers * FMAX) if force is not None else "NaN"
+            theirs = paper / (paper_fibers * FMAX) if paper is not None else "NaN"
+            f.write(f"\"{name}\" {ours} {theirs}\n")
+    script = os.path.join(args.out, "max_isometric_force.gp")
+    with open(script, "w") as f:
+        f.write(f"""set terminal pngcairo size 1100,650 enhanced font 'Sans,11'
+set output 'max_isometric_force.png'
+set title "Maximal isometric force per fiber, F_max / (fibers x 0.3 N): myodem ({args.resolution}) and the paper (Figure 8a)" noenhanced
+set style data histograms
+set style histogram clustered gap 1
+set style fill solid 0.8 border -1
+set boxwidth 0.9
+set yrange [0:1.15]
+set ylabel "F_max / (fibers x Fmax)" noenhanced
+set xtics rotate by -30 noenhanced
+set grid ytics
+set key top right
+set datafile missing 'NaN'
+plot 'max_isometric_force.dat' using 2:xtic(1) title 'myodem' lc rgb '#3366aa', \\
+     '' using 3 title 'paper (Figure 8a)' lc rgb '#cc6633'
+""")
+    subprocess.run(["gnuplot", os.path.basename(script)], cwd=args.out, check=True)
+    print(f"table: {table}")
+    print(f"plot:  {os.path.join(args.out, 'max_isometric_force.png')}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,63 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Pennate MTC after Roux et al. 2016 (paper Figure 4, right; Figures 8b-d, 9, 10), pennation angle 10-40 degrees.
+  One isometric point: passive stretch to the target global strain, hold,
+  activation ramp (equation 2) while the position is held. At strain 0 and
+  alpha 1 the final reaction is the maximal isometric force.
+  The default is the paper's resolution (400 fibers); fewer fibers and a
+  larger element radius give coarse models (scripts/max_isometric_force.py
+  and the tests use them). xml_scenarios/README.md lists the choices the
+  paper does not fix.
+-->
+<Experiment format="1" name="pennate_mtc" out_dir="runs" damping="${damping}" mass_scaling="${mass_scaling}">
+  <Param name="angle" value="20" unit="deg" doc="fiber angle to the MTC axis"/>
+  <Param name="fibers" value="400" unit="1" doc="number of fibers (400 in the paper)"/>
+  <Param name="element_radius" value="0.3e-3" unit="m" doc="sphere radius"/>
+  <Param name="aponeurosis_layers" value="2" unit="1" doc="aponeurosis thickness in lattice columns"/>
+  <Param name="finger_length" value="2" unit="1" doc="tendon elements of each finger-like insertion"/>
+  <Param name="title" value="Pennate MTC, ${angle} deg" doc="plot title"/>
+  <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>
+  <Param name="alpha_max" value="1" unit="1" doc="activation level"/>
+  <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
+  <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
+  <Param name="ramp_duration" value="10" unit="s" doc="activation ramp (equation 2, dt)"/>
+  <Param name="ecm_compression" value="10" unit="1" doc="ECM compression stiffness / tension stiffness, except along the fibers (Figure 6b branch 2; not given by the paper)"/>
+  <Param name="epimysium_modulus" value="0.1e6" unit="Pa" doc="epimysium Young's modulus (not given by the paper)"/>
+  <Param name="contact_stiffness" value="100" unit="N/m" doc="fiber-fiber contact penalty stiffness (Figure 6b branch 3)"/>
+  <Param name="vtk_every" value="1000000000" unit="1" doc="steps between VTK snapshots (besides the start and each step's end)"/>
+  <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
+  <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
+  <Param name="max_quasi_static" value="0" unit="1" doc="fail a run whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
+
+  <Step label="build">
+    <BuildPennateMTC pennation_angle="${angle}" fibers="${fibers}" element_radius="${element_radius}" aponeurosis_layers="${aponeurosis_layers}" finger_length="${finger_length}"/>
+  </Step>
+
+  <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <BondSpring family="mtj" young_modulus="400e6"/>
+  <BondSpring family="ecm" young_modulus="0.1e6" compression_ratio="${ecm_compression}"/>
+  <BondSpring family="ecm_axial" young_modulus="0.1e6" compression_ratio="1"/>
+  <BondSpring family="epimysium" young_modulus="${epimysium_modulus}"/>
+  <BondSpring family="tendon_epimysium" young_modulus="800e6"/>
+  <SphereContact set="fibers" stiffness="${contact_stiffness}"/>
+  <IsometricHold name="hold" fixed="tendon_bottom" moving="tendon_top" strain="${strain}" stretch_duration="${stretch_duration}"/>
+  <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="${stretch_duration}+${settle}"/>
+  <ActiveFiberLaw family="fiber" alpha="alpha" fmax="0.3" lc_ratio="0.56"/>
+  <PennationSensor name="pennation" axis="z"/>
+  <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,kinetic_energy,elastic_energy,quasi_static"/>
+  <VtkWriter folder="vtk" every="${vtk_every}"/>
+  <ModelPicture file="model.png" hide="epimysium" title="${title}"/>
+
+  <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}"/>
+  <Step label="activate" duration="${ramp_duration}+${settle}" max_quasi_static="${max_quasi_static}"/>
+
+  <SweepTable>
+    <Column name="F_passive" unit="N" quantity="hold.reaction" step="stretch"/>
+    <Column name="F_global" unit="N" quantity="hold.reaction" step="activate"/>
+    <Column name="F_active" unit="N" expression="F_global - F_passive"/>
+    <Column name="quasi_static" unit="1" quantity="quasi_static" step="activate"/>
+  </SweepTable>
+  <SweepPlot file="force_length.png" columns="F_passive,F_global,F_active"
+             title="${title}: passive, global and active force" x_label="global strain" y_label="force (N)"/>
+</Experiment>
