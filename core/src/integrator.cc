@@ -60,7 +60,7 @@ void integrate_symplectic_euler(State& s, double dt, double damping,
   const double* __restrict inv_mass = s.inv_mass.data();
   const long long count = static_cast<long long>(n);
   const bool parallel = threads > 1 && n >= kParallelMinimum;
-#pragma omp parallel for num_threads(threads) schedule(static) if (parallel)
+#pragma omp parallel for simd num_threads(threads) schedule(static) if (parallel)
   for (long long i = 0; i < count; ++i) {
     const double a = gain * inv_mass[i];
     vx[i] = keep * vx[i] + a * fx[i];
