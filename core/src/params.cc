@@ -2,6 +2,7 @@
 #include "myodem/params.h"
 
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 namespace myodem {
@@ -143,6 +144,17 @@ std::string number_text(double v) {
   return out.str();
 }
 }  // namespace
+
+std::string Params::run_relative_path(const std::string& name) const {
+  const std::string& text = get(name).text;
+  const std::filesystem::path path(text);
+  if (text.empty() || !path.has_filename())
+    throw ParamError(name, "must name a file or folder, got '" + text + "'");
+  if (path.has_root_path()) throw ParamError(name, "must be relative to the run folder, got '" + text + "'");
+  for (const auto& part : path)
+    if (part == "..") throw ParamError(name, "must stay inside the run folder (no '..'), got '" + text + "'");
+  return text;
+}
 
 double Params::positive(const std::string& name) const {
   const double v = real(name);

@@ -48,7 +48,7 @@ const char* phase_name(Phase phase) {
 Simulation::Simulation(Experiment& experiment, RunOptions options)
     : experiment_(experiment),
       options_(std::move(options)),
-      context_{model_, contacts_},
+      context_(model_, contacts_),
       progress_(options_.progress, options_.terminal) {
   context_.run_dir = options_.run_dir;
   context_.threads = std::max(1, options_.threads);

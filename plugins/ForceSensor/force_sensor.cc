@@ -44,18 +44,7 @@ struct FileCloser {
 class ForceSensor final : public myodem::Plugin {
  public:
   explicit ForceSensor(const Params& p) {
-    const std::string& file = p.text("file");
-    config_.file = std::filesystem::path(file);
-    if (file.empty() || !config_.file.has_filename())
-      throw myodem::ParamError("file", "must name a file, got '" + file + "'");
-    if (config_.file.has_root_path())
-      throw myodem::ParamError(
-          "file", "must be relative to the run folder, got '" + file + "'");
-    for (const auto& part : config_.file)
-      if (part == "..")
-        throw myodem::ParamError(
-            "file", "must stay inside the run folder (no '..'), got '" + file +
-                        "'");
+    config_.file = std::filesystem::path(p.run_relative_path("file"));
     config_.every = p.integer("every");
     if (config_.every < 1)
       throw myodem::ParamError(

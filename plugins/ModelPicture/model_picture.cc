@@ -135,14 +135,7 @@ class ModelPicture final : public myodem::Plugin {
  public:
   explicit ModelPicture(const Params& p) {
     const std::string& file = p.text("file");
-    config_.file = fs::path(file);
-    if (file.empty() || !config_.file.has_filename())
-      throw myodem::ParamError("file", "must name a file, got '" + file + "'");
-    if (config_.file.has_root_path())
-      throw myodem::ParamError("file", "must be relative to the run folder, got '" + file + "'");
-    for (const auto& part : config_.file)
-      if (part == "..")
-        throw myodem::ParamError("file", "must stay inside the run folder (no '..'), got '" + file + "'");
+    config_.file = fs::path(p.run_relative_path("file"));
     if (config_.file.extension() != ".png")
       throw myodem::ParamError("file", "must end with .png (the picture is a PNG), got '" + file + "'");
     const std::string& when = p.text("when");

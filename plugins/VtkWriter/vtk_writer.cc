@@ -199,19 +199,6 @@ void field_value(std::string& out, const std::string& name, T value) {
   data_array(out, false, name, 1, std::vector<T>{value}, "      ", true);
 }
 
-void check_relative(const std::string& param, const std::string& text) {
-  const fs::path path(text);
-  if (text.empty())
-    throw myodem::ParamError(param, "must not be empty");
-  if (path.has_root_path())
-    throw myodem::ParamError(
-        param, "must be relative to the run folder, got '" + text + "'");
-  for (const auto& part : path)
-    if (part == "..")
-      throw myodem::ParamError(
-          param, "must stay inside the run folder (no '..'), got '" + text + "'");
-}
-
 struct FileCloser {
   void operator()(std::FILE* f) const {
     if (f) std::fclose(f);
@@ -237,7 +224,7 @@ void write_file(const fs::path& path, const std::string& text, const char* mode)
 class VtkWriter final : public myodem::Plugin {
  public:
   explicit VtkWriter(const Params& p) {
-    check_relative("folder", p.text("folder"));
+    p.run_relative_path("folder");
     config_.folder = fs::path(p.text("folder"));
     config_.prefix = p.text("prefix");
     if (config_.prefix.empty())

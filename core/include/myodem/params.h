@@ -97,6 +97,10 @@ class Params {
   const std::string& element() const { return element_; }
   const std::map<std::string, ParamValue>& values() const { return values_; }
 
+  // A Path parameter naming a file or folder inside the run folder: throws
+  // ParamError if it is empty, absolute, or climbs out with '..'.
+  std::string run_relative_path(const std::string& name) const;
+
   // Range checks that throw ParamError with a clear message.
   double positive(const std::string& name) const;      // > 0
   double non_negative(const std::string& name) const;  // >= 0

@@ -61,6 +61,7 @@ class ContactList {
 
 // What the current time step looks like to a plugin.
 struct Context {
+  Context(Model& model_, ContactList& contacts_) : model(model_), contacts(contacts_) {}
   Model& model;
   ContactList& contacts;
   double time = 0.0;           // simulated time since the time loop began (s)
