@@ -37,13 +37,10 @@ void integrate_symplectic_euler(State& s, double dt, double damping,
     Index i;
     double x, y, z, vx, vy, vz;
   };
-  Saved saved_small[16];
-  std::vector<Saved> saved_large;
-  Saved* saved = saved_small;
-  if (prescribed.size() > 16) {
-    saved_large.resize(prescribed.size());
-    saved = saved_large.data();
-  }
+  // reused from step to step: no allocation on the hot path
+  static thread_local std::vector<Saved> saved_buffer;
+  if (saved_buffer.size() < prescribed.size()) saved_buffer.resize(prescribed.size());
+  Saved* saved = saved_buffer.data();
   for (std::size_t k = 0; k < prescribed.size(); ++k) {
     const Index i = prescribed[k];
     saved[k] = {i, s.px[i], s.py[i], s.pz[i], s.vx[i], s.vy[i], s.vz[i]};
