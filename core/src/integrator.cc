@@ -56,9 +56,7 @@ void integrate_symplectic_euler(State& s, double dt, double damping,
   const double* __restrict fz = s.fz.data();
   const double* __restrict inv_mass = s.inv_mass.data();
   const long long count = static_cast<long long>(n);
-  const bool parallel = threads > 1 && n >= kParallelMinimum;
-#pragma omp parallel for simd num_threads(threads) schedule(static) if (parallel)
-  for (long long i = 0; i < count; ++i) {
+  auto advance = [=](long long i) __attribute__((always_inline)) {
     const double a = gain * inv_mass[i];
     vx[i] = keep * vx[i] + a * fx[i];
     vy[i] = keep * vy[i] + a * fy[i];
@@ -66,6 +64,14 @@ void integrate_symplectic_euler(State& s, double dt, double damping,
     px[i] += dt * vx[i];
     py[i] += dt * vy[i];
     pz[i] += dt * vz[i];
+  };
+  // the serial loop stays outside OpenMP: even a team of one costs about a
+  // microsecond a step, ten times a small model's whole step
+  if (threads > 1 && n >= kParallelMinimum) {
+#pragma omp parallel for simd num_threads(threads) schedule(static)
+    for (long long i = 0; i < count; ++i) advance(i);
+  } else {
+    for (long long i = 0; i < count; ++i) advance(i);
   }
   for (std::size_t k = 0; k < prescribed.size(); ++k) {
     const Saved& p = saved[k];
