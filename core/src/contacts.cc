@@ -44,6 +44,14 @@ void OdeContacts::destroy() {
 
 void OdeContacts::require(double skin_m) {
   if (skin_m > skin_) skin_ = skin_m;
+  all_elements_ = true;
+  stale_ = true;  // the spaces are rebuilt at the next refresh
+}
+
+void OdeContacts::require(double skin_m, std::span<const Index> members) {
+  if (skin_m > skin_) skin_ = skin_m;
+  requested_.insert(requested_.end(), members.begin(), members.end());
+  stale_ = true;
 }
 
 void OdeContacts::build(const Model& model) {
@@ -51,6 +59,16 @@ void OdeContacts::build(const Model& model) {
   model_ = &model;
   const State& s = model.state();
   const std::size_t n = s.size();
+  // the elements ODE sees: all, or the union of the requested sets
+  members_.clear();
+  if (all_elements_ || requested_.empty()) {
+    members_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) members_[i] = static_cast<Index>(i);
+  } else {
+    members_ = requested_;
+    std::sort(members_.begin(), members_.end());
+    members_.erase(std::unique(members_.begin(), members_.end()), members_.end());
+  }
   // bonded pairs are never contact candidates
   bonded_.clear();
   for (const auto& name : model.bond_family_names()) {
@@ -60,7 +78,7 @@ void OdeContacts::build(const Model& model) {
   // blocks: a grid of cells over the bounding box, about block_size
   // elements a cell on average
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
-  for (std::size_t i = 0; i < n; ++i) {
+  for (Index i : members_) {
     const double p[3] = {s.px[i], s.py[i], s.pz[i]};
     for (int k = 0; k < 3; ++k) {
       lo[k] = std::min(lo[k], p[k]);
@@ -68,8 +86,8 @@ void OdeContacts::build(const Model& model) {
     }
   }
   double max_radius = 0.0;
-  for (std::size_t i = 0; i < n; ++i) max_radius = std::max(max_radius, s.radius[i]);
-  const double wanted_blocks = std::max(1.0, static_cast<double>(n) / static_cast<double>(block_size_));
+  for (Index i : members_) max_radius = std::max(max_radius, s.radius[i]);
+  const double wanted_blocks = std::max(1.0, static_cast<double>(members_.size()) / static_cast<double>(block_size_));
   double extent[3];
   double volume = 1.0;
   for (int k = 0; k < 3; ++k) {
@@ -86,7 +104,7 @@ void OdeContacts::build(const Model& model) {
   dHashSpaceSetLevels(top_, level - 1, level + 2);
   std::vector<int> block_of_cell(static_cast<std::size_t>(cells[0]) * cells[1] * cells[2], -1);
   geoms_.assign(n, nullptr);
-  for (std::size_t i = 0; i < n; ++i) {
+  for (Index i : members_) {
     int c[3];
     const double p[3] = {s.px[i], s.py[i], s.pz[i]};
     for (int k = 0; k < 3; ++k)
@@ -141,10 +159,11 @@ void OdeContacts::on_block_pair(dxGeom* a, dxGeom* b) {
 
 void OdeContacts::refresh(const Model& model) {
   if (!enabled()) return;
-  if (!top_ || model_ != &model || geoms_.size() != model.element_count()) build(model);
+  if (!top_ || stale_ || model_ != &model || geoms_.size() != model.element_count()) build(model);
+  stale_ = false;
   const State& s = model.state();
   // push positions into ODE only now, just before a detection
-  for (std::size_t i = 0; i < geoms_.size(); ++i) dGeomSetPosition(geoms_[i], s.px[i], s.py[i], s.pz[i]);
+  for (Index i : members_) dGeomSetPosition(geoms_[i], s.px[i], s.py[i], s.pz[i]);
   scratch_.clear();
   ++collide_calls_;
   dSpaceCollide(top_, this, &near_block);
@@ -168,27 +187,33 @@ void OdeContacts::refresh(const Model& model) {
 
 void OdeContacts::update(const Model& model) {
   if (!enabled()) return;
-  if (!top_ || ref_x_.size() != model.element_count()) {
+  if (!top_ || stale_ || ref_x_.size() != model.element_count()) {
     refresh(model);
     return;
   }
   const State& s = model.state();
   const double limit = 0.25 * skin_ * skin_;  // (skin/2)^2
-  const std::size_t n = s.size();
   const double* px = s.px.data();
   const double* py = s.py.data();
   const double* pz = s.pz.data();
   double worst = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
-    worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+  if (members_.size() == s.size()) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
+      worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+    }
+  } else {
+    for (Index i : members_) {
+      const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
+      worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+    }
   }
   if (worst > limit) refresh(model);
 }
 
 std::size_t OdeContacts::memory_bytes() const {
   // geoms (ODE sphere ~ 200 B), our arrays, the bonded-pair set
-  return geoms_.size() * 200 + blocks_.size() * 300 + ref_x_.size() * 3 * sizeof(double) +
+  return members_.size() * 200 + geoms_.size() * sizeof(void*) + blocks_.size() * 300 + ref_x_.size() * 3 * sizeof(double) +
          (first_.capacity() + second_.capacity()) * sizeof(Index) + bonded_.size() * 32;
 }
 

@@ -33,6 +33,7 @@ class OdeContacts : public ContactList {
 
   // ContactList
   void require(double skin_m) override;
+  void require(double skin_m, std::span<const Index> members) override;
   std::span<const Index> first() const override { return first_; }
   std::span<const Index> second() const override { return second_; }
 
@@ -58,6 +59,10 @@ class OdeContacts : public ContactList {
 
   std::size_t block_size_;
   double skin_ = 0.0;
+  bool all_elements_ = false;          // some plugin asked for every element
+  bool stale_ = true;                  // a request came after the last build
+  std::vector<Index> requested_;       // else: the union of the requested sets
+  std::vector<Index> members_;         // the elements given to ODE (sorted)
   const Model* model_ = nullptr;
   dxSpace* top_ = nullptr;
   std::vector<dxSpace*> blocks_;

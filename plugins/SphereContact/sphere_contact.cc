@@ -157,7 +157,13 @@ class SphereContact final : public myodem::Plugin {
                                           : "set '" + data.config.set + "' is empty");
     skin_m_ = data.config.skin_m > 0.0 ? data.config.skin_m
                                        : 0.2 * radius_sum / static_cast<double>(count);
-    ctx.contacts.require(skin_m_);
+    // ODE only needs the elements that feel contacts
+    if (data.config.set == "*") {
+      ctx.contacts.require(skin_m_);
+    } else {
+      const std::vector<Index>& members = model.set(data.config.set);
+      ctx.contacts.require(skin_m_, std::span<const Index>(members.data(), members.size()));
+    }
 
     data.active = true;
     std::shared_ptr<const ContactData> shared = data_;

@@ -59,6 +59,27 @@ TEST(OdeContacts, CandidatesEqualBruteForceAndExcludeBonds) {
   EXPECT_GT(contacts.collide_calls(), 0u);
 }
 
+TEST(OdeContacts, ARequestedSetGivesOnlyItsPairs) {
+  std::mt19937_64 rng(11);
+  Model model;
+  random_model(model, rng);
+  std::vector<Index> members;
+  for (Index i = 0; i < model.element_count(); i += 2) members.push_back(i);  // every other element
+  OdeContacts contacts(32);
+  const double skin = 0.2e-3;
+  contacts.require(skin, members);
+  contacts.refresh(model);
+  std::set<std::pair<Index, Index>> expected;
+  for (const auto& pair : brute_force(model, skin))
+    if (pair.first % 2 == 0 && pair.second % 2 == 0) expected.insert(pair);
+  ASSERT_GT(expected.size(), 20u);
+  EXPECT_EQ(listed(contacts), expected);
+  // a later request for every element widens the list at the next refresh
+  contacts.require(skin);
+  contacts.refresh(model);
+  EXPECT_EQ(listed(contacts), brute_force(model, skin));
+}
+
 TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
   std::mt19937_64 rng(7);
   Model model;

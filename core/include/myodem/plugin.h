@@ -51,9 +51,13 @@ const char* phase_name(Phase phase);
 class ContactList {
  public:
   virtual ~ContactList() = default;
-  // Ask the host to maintain candidates with at least this skin (m). Call
-  // from init(); the largest requested skin wins.
+  // Ask the host to maintain candidates with at least this skin (m) among
+  // all elements. Call from init(); the largest requested skin wins.
   virtual void require(double skin_m) = 0;
+  // The same among `members` only (e.g. the fiber elements): the host then
+  // gives ODE only the elements some plugin asked for. Pairs with an element
+  // outside every requested set are not candidates.
+  virtual void require(double skin_m, std::span<const Index> members) = 0;
   virtual std::span<const Index> first() const = 0;
   virtual std::span<const Index> second() const = 0;
   std::size_t size() const { return first().size(); }
