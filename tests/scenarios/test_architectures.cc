@@ -13,8 +13,10 @@ namespace {
 
 constexpr double kFmax = 0.3;
 
+// `at_least`: the fraction of the ideal bound the coarse model reached when
+// measured (xml_scenarios/README.md) less a margin, so a regression shows
 double max_isometric(const std::string& scenario, std::map<std::string, std::string> overrides, int fibers,
-                     const test::TempDir& dir) {
+                     double at_least, const test::TempDir& dir) {
   overrides["strain"] = "0";
   overrides["stretch_duration"] = "0.01";
   overrides["settle"] = "0.02";
@@ -23,7 +25,7 @@ double max_isometric(const std::string& scenario, std::map<std::string, std::str
   auto run = test::run_experiment(test::scenario(scenario), overrides, dir / scenario);
   EXPECT_EQ(run.record().status, "completed") << scenario << ": " << run.record().message;
   const double force = run.final("activate", "hold.reaction");
-  EXPECT_GT(force, 0.1 * fibers * kFmax) << scenario;
+  EXPECT_GT(force, at_least * fibers * kFmax) << scenario;
   EXPECT_LE(force, fibers * kFmax * (1 + 1e-9)) << scenario;
   // the fibers contracted: the passive force at 0% strain is nil
   EXPECT_NEAR(run.final("stretch", "hold.reaction"), 0.0, 1e-9) << scenario;
@@ -32,16 +34,21 @@ double max_isometric(const std::string& scenario, std::map<std::string, std::str
 
 TEST(Architectures, ParallelepipedsAlignedStrongerThanAngled) {
   test::TempDir dir{"arch"};
-  const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, dir);
-  const double angled = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}}, 16, dir);
+  const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, 0.9, dir);
+  const double angled = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}}, 16, 0.85, dir);
   EXPECT_GT(aligned, angled);
+}
+
+TEST(Architectures, CylinderBuildsAndActivates) {
+  test::TempDir dir{"cylinder"};
+  max_isometric("mtc_cylinder_angled.xml", {{"fibers", "32"}}, 32, 0.85, dir);
 }
 
 TEST(Architectures, PennateMtcBuildsAndActivates) {
   test::TempDir dir{"pennate"};
   max_isometric("pennate_mtc.xml",
                 {{"fibers", "24"}, {"element_radius", "1e-3"}, {"aponeurosis_layers", "1"}, {"finger_length", "1"}},
-                24, dir);
+                24, 0.65, dir);
 }
 
 }  // namespace

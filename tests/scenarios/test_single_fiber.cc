@@ -81,16 +81,28 @@ TEST(SingleFiber, SeriesChainCarriesOneForceWithElongationsFOverK) {
   const auto& tendon = run.model().find_bond_family("tendon");
   ASSERT_EQ(fiber.size(), 3u);
   ASSERT_EQ(tendon.size(), 4u);
-  for (std::size_t b = 0; b < fiber.size(); ++b) {
-    double dl, k;
-    EXPECT_NEAR(force_of(fiber, b, kFiberE, &dl, &k), F, 1e-6 * F);
-    EXPECT_NEAR(dl, F / k, 1e-6 * F / k);  // fiber elongation F / K_f
+  // every spring carries the reaction F ...
+  double compliance = 0.0, elongation_sum = 0.0;
+  for (const auto* family : {&fiber, &tendon}) {
+    const double E = family == &fiber ? kFiberE : kTendonE;
+    for (std::size_t b = 0; b < family->size(); ++b) {
+      double dl, k;
+      EXPECT_NEAR(force_of(*family, b, E, &dl, &k), F, 1e-6 * F);
+      compliance += 1.0 / k;
+      elongation_sum += dl;
+    }
   }
-  for (std::size_t b = 0; b < tendon.size(); ++b) {
-    double dl, k;
-    EXPECT_NEAR(force_of(tendon, b, kTendonE, &dl, &k), F, 1e-6 * F);
-    EXPECT_NEAR(dl, F / k, 1e-6 * F / k);  // tendon elongation F / K_t
-  }
+  // ... and the chain in series is the closed form F = D / sum(1/k_i), with
+  // the elongations adding up to the imposed displacement D: the fiber's
+  // share D * (1/K_f) / sum(1/k), each tendon's F / K_t
+  const double D = run.final("hold", "hold.displacement");
+  EXPECT_NEAR(elongation_sum, D, 1e-9 * D);
+  EXPECT_NEAR(F, D / compliance, 1e-6 * F);
+  // from the builder's nominal geometry: 3 fiber springs of 134/3 mm, 2
+  // tendon springs of 2r each side
+  const double K_f = kFiberE * M_PI * kRadius * kRadius / (0.134 / 3);
+  const double K_t = kTendonE * M_PI * kRadius * kRadius / (2 * kRadius);
+  EXPECT_NEAR(F, D / (3.0 / K_f + 4.0 / K_t), 1e-6 * F);
   EXPECT_LT(run.final("hold", "quasi_static"), 1e-12);
 }
 
@@ -121,9 +133,13 @@ TEST(SingleFiber, ActiveCurveFollowsEquation1InFiberStrain) {
   };
   EXPECT_NEAR(zero_strain(+1), 0.56, step);
   EXPECT_NEAR(zero_strain(-1), 0.56, step);
-  // the passive force is the fiber spring's: tension on the right only
-  EXPECT_GT(points.back().passive, 0.0);
-  EXPECT_LT(std::fabs(points.front().passive), 1e-3 * points.back().passive * 10);
+  // the passive force is the fiber spring's, bilinear (Figure 1b): K_f in
+  // tension, K_f / 1000 in compression (closed form, 2% for the tendons)
+  const double K_f = kFiberE * M_PI * kRadius * kRadius / 0.134;
+  const Point& stretched = points.back();
+  const Point& compressed = points.front();
+  EXPECT_NEAR(stretched.passive, K_f * stretched.fiber_strain * 0.134, 0.02 * stretched.passive);
+  EXPECT_NEAR(compressed.passive, 1e-3 * K_f * compressed.fiber_strain * 0.134, 0.02 * std::fabs(compressed.passive));
 }
 
 TEST(SingleFiber, ActivationLevelScalesThePeak) {
