@@ -44,6 +44,15 @@ std::pair<std::string, std::string> parse_assignment(const std::string& text) {
   return {text.substr(0, eq), text.substr(eq + 1)};
 }
 
+namespace {
+// a text attribute that must be written
+ParamSpec required_string(std::string name, std::string doc) {
+  ParamSpec spec = string_param(std::move(name), "", std::move(doc));
+  spec.required = true;
+  return spec;
+}
+}  // namespace
+
 const std::vector<HostElement>& host_elements() {
   static const std::vector<HostElement> elements = [] {
     std::vector<HostElement> e;
@@ -60,12 +69,12 @@ const std::vector<HostElement>& host_elements() {
                   real_param("mass_scaling", "0", "s", "raise element masses so the stable time step is at least this (0: physical masses)"),
                   string_param("plugin_path", "", "extra plugin folders or files, ':'-separated, relative to this file")}});
     e.push_back({"Param", "A named value, used as ${name} in any attribute; --set name=value overrides it.",
-                 {string_param("name", "", "parameter name"),
-                  string_param("value", "", "default value (text; ${} of earlier Params allowed)"),
+                 {required_string("name", "parameter name"),
+                  required_string("value", "default value (text; ${} of earlier Params allowed)"),
                   string_param("unit", "", "unit, for the docs"),
                   string_param("doc", "", "one line of documentation")}});
     e.push_back({"Step", "A stage of the experiment. Without duration: a build step (builders run once). With a duration: a time loop.",
-                 {string_param("label", "", "step name, used in outputs"),
+                 {required_string("label", "step name, used in outputs"),
                   string_param("duration", "", "simulated duration in s (empty: a build step)"),
                   string_param("time_step", "", "overrides the Experiment's time_step"),
                   string_param("safety_factor", "", "overrides the Experiment's safety_factor"),
@@ -77,24 +86,19 @@ const std::vector<HostElement>& host_elements() {
                   real_param("max_quasi_static", "0", "1", "fail the run if kinetic/elastic energy exceeds this at the step's end (0: no check)")}});
     e.push_back({"SweepTable", "How `myodem sweep` tabulates its points: one Column each.", {}});
     e.push_back({"Column", "A column of the sweep table: a quantity at the end of a step, or an expression of earlier columns.",
-                 {string_param("name", "", "column name"),
+                 {required_string("name", "column name"),
                   string_param("unit", "", "unit"),
                   string_param("quantity", "", "quantity name (with step)"),
                   string_param("step", "", "label of the step whose final value is taken"),
                   string_param("expression", "", "muparser expression of earlier columns and numeric Params")}});
     e.push_back({"SweepPlot", "A PNG plot of sweep table columns against the swept parameter.",
                  {path_param("file", "", "PNG file name in the sweep folder"),
-                  string_param("columns", "", "comma-separated column names"),
+                  required_string("columns", "comma-separated column names"),
                   string_param("title", "", "plot title"),
                   string_param("x_label", "", "x axis label (default: the swept parameter)"),
                   string_param("y_label", "", "y axis label"),
                   string_param("reference", "", "muparser expression of the swept parameter, drawn as a line"),
                   string_param("reference_label", "reference", "legend of the reference line")}});
-    for (auto& el : e)
-      for (auto& a : el.attributes)
-        if (a.name == "name" || a.name == "label" || (el.name == "Param" && a.name == "value") ||
-            (el.name == "Column" && a.name == "name") || (el.name == "SweepPlot" && (a.name == "file" || a.name == "columns")))
-          a.required = el.name != "Experiment";
     return e;
   }();
   return elements;
