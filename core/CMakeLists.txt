@@ -11,6 +11,7 @@ add_library(myodem_sdk SHARED
   src/contacts.cc
   src/integrator.cc
   src/simulation.cc
+  src/static_solver.cc
   src/progress.cc
   src/run_output.cc
   src/schema.cc
@@ -32,7 +33,7 @@ target_compile_definitions(myodem_sdk PRIVATE
   MYODEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(myodem_sdk
   PRIVATE PkgConfig::ODE LibXml2::LibXml2 muparser::muparser CLI11::CLI11
-          nlohmann_json::nlohmann_json ${CMAKE_DL_LIBS})
+          nlohmann_json::nlohmann_json Eigen3::Eigen ${CMAKE_DL_LIBS})
 if(OpenMP_CXX_FOUND)
   target_link_libraries(myodem_sdk PRIVATE OpenMP::OpenMP_CXX)
 endif()

@@ -79,10 +79,11 @@ const std::vector<HostElement>& host_elements() {
                   string_param("time_step", "", "overrides the Experiment's time_step"),
                   string_param("safety_factor", "", "overrides the Experiment's safety_factor"),
                   string_param("damping", "", "overrides the Experiment's damping (1/s)"),
-                  choice_param("solver", "dynamic", {"dynamic", "relax"}, "dynamic: explicit time integration; relax: FIRE to static equilibrium at each load level"),
-                  int_param("load_levels", "10", "relax: levels of the controls (hold, ramp) over the duration"),
-                  real_param("force_tolerance", "1e-6", "N", "relax: converged when max |f| on free elements is below this"),
-                  int_param("max_iterations", "1000000", "relax: iterations allowed per level"),
+                  choice_param("solver", "dynamic", {"dynamic", "relax", "newton"}, "dynamic: explicit time integration; relax: FIRE to static equilibrium at each load level; newton: Newton-Raphson with the plugins' tangent stiffness at each load level"),
+                  int_param("load_levels", "10", "relax, newton: levels of the controls (hold, ramp) over the duration"),
+                  real_param("force_tolerance", "1e-6", "N", "relax, newton: converged when max |f| on free elements is below this"),
+                  int_param("max_iterations", "1000000", "relax: FIRE iterations allowed per level"),
+                  int_param("max_newton_iterations", "100", "newton: Newton iterations allowed per level"),
                   real_param("max_quasi_static", "0", "1", "fail the run if kinetic/elastic energy exceeds this at the step's end (0: no check)")}});
     e.push_back({"SweepTable", "How `myodem sweep` tabulates its points: one Column each.", {}});
     e.push_back({"Column", "A column of the sweep table: a quantity at the end of a step, or an expression of earlier columns.",
@@ -571,6 +572,8 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         if (!(step.force_tolerance > 0)) reader.fail(line, "Step", "force_tolerance", "must be > 0");
         step.max_iterations = v["max_iterations"].integer;
         if (step.max_iterations < 1) reader.fail(line, "Step", "max_iterations", "must be >= 1");
+        step.max_newton_iterations = v["max_newton_iterations"].integer;
+        if (step.max_newton_iterations < 1) reader.fail(line, "Step", "max_newton_iterations", "must be >= 1");
         step.max_quasi_static = v["max_quasi_static"].real;
         if (step.max_quasi_static < 0) reader.fail(line, "Step", "max_quasi_static", "must be >= 0");
         if (!built)

@@ -44,7 +44,10 @@ struct StepSpec {
   std::string solver = "dynamic";
   int load_levels = 10;
   double force_tolerance = 1e-6;      // N
-  long long max_iterations = 1000000; // per level
+  long long max_iterations = 1000000; // per level (relax)
+  // solver "newton": each level is solved by Newton-Raphson with the
+  // tangent stiffness of the force plugins, at most this many iterations
+  long long max_newton_iterations = 100;
   // quasi-static guard: the run fails if quasi_static exceeds this at the
   // end of the step (0: no guard)
   double max_quasi_static = 0.0;

@@ -19,6 +19,7 @@ std::string Progress::format_duration(double seconds) {
 
 void Progress::begin(const std::string& label, std::uint64_t total_steps, double start_time, double duration) {
   label_ = label;
+  unit_ = "steps";
   total_ = total_steps;
   start_time_ = start_time;
   duration_ = duration;
@@ -26,6 +27,19 @@ void Progress::begin(const std::string& label, std::uint64_t total_steps, double
   if (out_ && !terminal_)
     std::fprintf(out_, "step '%s': %llu time steps, %g s simulated\n", label.c_str(),
                  static_cast<unsigned long long>(total_steps), duration);
+}
+
+void Progress::begin_levels(const std::string& label, const std::string& solver, std::uint64_t levels,
+                            double start_time, double duration) {
+  label_ = label;
+  unit_ = "levels";
+  total_ = levels;
+  start_time_ = start_time;
+  duration_ = duration;
+  wall_start_ = last_print_ = std::chrono::steady_clock::now();
+  if (out_ && !terminal_)
+    std::fprintf(out_, "step '%s': %llu load levels (solver %s), %g s of controls\n", label.c_str(),
+                 static_cast<unsigned long long>(levels), solver.c_str(), duration);
 }
 
 void Progress::report(std::uint64_t done, double time, bool final_line) {
@@ -38,8 +52,8 @@ void Progress::report(std::uint64_t done, double time, bool final_line) {
   const double fraction = total_ ? static_cast<double>(done) / total_ : 1.0;
   const double eta = rate > 0 ? (total_ - done) / rate : NAN;
   char line[256];
-  std::snprintf(line, sizeof line, "%-10s %5.1f%%  t=%.4g/%.4g s  %.3g steps/s  ETA %s", label_.c_str(),
-                100.0 * fraction, time - start_time_, duration_, rate,
+  std::snprintf(line, sizeof line, "%-10s %5.1f%%  t=%.4g/%.4g s  %.3g %s/s  ETA %s", label_.c_str(),
+                100.0 * fraction, time - start_time_, duration_, rate, unit_.c_str(),
                 final_line ? "done" : format_duration(eta).c_str());
   if (terminal_) std::fprintf(out_, "\r%s\033[K%s", line, final_line ? "\n" : "");
   else std::fprintf(out_, "%s\n", line);

@@ -15,6 +15,13 @@ class Progress {
   // `plain_interval_s` seconds of wall time. `out` null: silent.
   Progress(std::FILE* out, bool terminal, double plain_interval_s = 10.0);
   void begin(const std::string& label, std::uint64_t total_steps, double start_time, double duration);
+  // A static solve (relax, newton): `levels` load levels instead of time steps.
+  void begin_levels(const std::string& label, const std::string& solver, std::uint64_t levels, double start_time,
+                    double duration);
+  // After each converged load level.
+  void level_done(std::uint64_t levels_done, double time) {
+    if (out_) report(levels_done, time, false);
+  }
   // Cheap to call every step: looks at the clock only every 256 calls.
   void tick(std::uint64_t steps_done, double time) {
     if (out_ && ((steps_done & 255u) == 0)) report(steps_done, time, false);
@@ -29,6 +36,7 @@ class Progress {
   bool terminal_;
   double interval_;
   std::string label_;
+  std::string unit_ = "steps";
   std::uint64_t total_ = 0;
   double start_time_ = 0, duration_ = 0;
   std::chrono::steady_clock::time_point wall_start_, last_print_;

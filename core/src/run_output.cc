@@ -99,6 +99,12 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
       st["time_step_auto"] = s.auto_time_step;
       st["solver"] = s.solver;
       if (s.solver == "relax") st["relaxation_iterations"] = s.iterations;
+      if (s.solver == "newton") {
+        st["newton_iterations"] = s.iterations;
+        st["force_evaluations"] = s.force_evaluations;
+        st["factorizations"] = s.factorizations;
+        st["linear_solver_seconds"] = number(s.solver_seconds);
+      }
     }
     st["wall_seconds"] = number(s.wall_seconds);
     for (const auto& [name, value] : s.quantities) st["final"][name] = number(value);

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "integrator.h"
+#include "static_solver.h"
 
 namespace myodem {
 
@@ -235,6 +236,7 @@ void Simulation::run_time_step(std::size_t index) {
   PhaseLists lists = prepare_step(step);
   if (contacts_.enabled()) contacts_.refresh(model_);
   if (step.solver == "relax") run_relaxation(step, lists, rec);
+  else if (step.solver == "newton") run_newton(step, lists, rec);
   else run_dynamics(step, lists, rec);
   rec.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   record_step_end(rec);
@@ -337,7 +339,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
   rec.time_step = 0;
   rec.auto_time_step = false;
   std::uint64_t iterations = 0;
-  progress_.begin(step.label, static_cast<std::uint64_t>(step.load_levels), t_start, step.duration);
+  progress_.begin_levels(step.label, "relax", static_cast<std::uint64_t>(step.load_levels), t_start, step.duration);
   auto restore = [&] {
     s.mass = physical_mass;
     s.inv_mass = physical_inv_mass;
@@ -429,7 +431,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
       // the level is in equilibrium: no motion left
       for (std::size_t i = 0; i < s.size(); ++i) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
       for (Plugin* p : lists.end) p->end_of_step(context_);
-      progress_.tick(static_cast<std::uint64_t>(level) * 256, context_.time);
+      progress_.level_done(static_cast<std::uint64_t>(level), context_.time);
     }
   } catch (...) {
     restore();
@@ -440,6 +442,248 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
   context_.time = t_start + step.duration;
   rec.steps = iterations;
   rec.iterations = iterations;
+  record_.total_steps += iterations;
+}
+
+void Simulation::evaluate_forces(const PhaseLists& lists) {
+  for (Plugin* p : lists.begin) p->begin_step(context_);
+  clear_forces(model_.state(), context_.threads);
+  contacts_.update(model_);
+  for (Plugin* p : lists.pre) p->pre_force(context_);
+  for (Plugin* p : lists.force) p->force(context_);
+  for (Plugin* p : lists.post) p->post_force(context_);
+}
+
+void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepRecord& rec) {
+  // Newton-Raphson at each load level on the free elements' equilibrium
+  // f(x) = 0, with the tangent stiffness K = -df/dx the force plugins add
+  // (add_tangent) and a backtracking line search on |f|^2. The first
+  // iteration of a level also applies the constraints' moves (prescribed
+  // displacements) with the free elements moved by the linear predictor
+  // K_ff du_f = f_f - K_fp du_p, so a level can be a large step.
+  State& s = model_.state();
+  const std::size_t n = s.size();
+  std::vector<std::int32_t> slot(n, 0);
+  for (Index i : lists.prescribed) slot[i] = -1;
+  std::int32_t free_count = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (slot[i] >= 0) slot[i] = free_count++;
+  std::vector<Index> free_elements;
+  free_elements.reserve(static_cast<std::size_t>(free_count));
+  for (std::size_t i = 0; i < n; ++i)
+    if (slot[i] >= 0) free_elements.push_back(static_cast<Index>(i));
+  const std::size_t dofs = 3 * static_cast<std::size_t>(free_count);
+
+  TangentAssembler assembler;
+  TangentSolver solver;
+  // MYODEM_NEWTON_TRACE=1: one line per iteration on stderr
+  static const bool trace = std::getenv("MYODEM_NEWTON_TRACE") != nullptr;
+  bool modified = false;  // the last solve used the positive part of the tangent
+  std::vector<double> move(3 * n, 0.0), rhs(dofs), du(dofs);
+  std::vector<double> x0(n), y0(n), z0(n);
+  double solver_seconds = 0.0;
+
+  // max |f_i| and sum f^2 over the free elements
+  Index worst_element = 0;
+  auto residual = [&](double& largest, double& sum2) {
+    largest = 0.0;
+    sum2 = 0.0;
+    for (Index i : free_elements) {
+      const double f2 = s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i];
+      if (f2 > largest) worst_element = i;
+      largest = std::max(largest, f2);
+      sum2 += f2;
+    }
+    largest = std::sqrt(largest);
+  };
+  // the constraints' wanted moves (velocity * dt), and whether they are all
+  // made (below 1e-9 of the element's radius)
+  auto read_moves = [&] {
+    bool placed = true;
+    for (Index i : lists.prescribed) {
+      const double dt = context_.dt;
+      move[3 * i] = s.vx[i] * dt;
+      move[3 * i + 1] = s.vy[i] * dt;
+      move[3 * i + 2] = s.vz[i] * dt;
+      const double jump = std::sqrt(move[3 * i] * move[3 * i] + move[3 * i + 1] * move[3 * i + 1] +
+                                    move[3 * i + 2] * move[3 * i + 2]);
+      if (jump > 1e-9 * s.radius[i]) placed = false;
+    }
+    return placed;
+  };
+
+  const double t_start = context_.time;
+  context_.relaxing = true;
+  context_.static_solve = true;
+  context_.dt = 1.0;
+  rec.time_step = 0;
+  rec.auto_time_step = false;
+  std::uint64_t iterations = 0, evaluations = 0;
+  progress_.begin_levels(step.label, "newton", static_cast<std::uint64_t>(step.load_levels), t_start, step.duration);
+  auto restore = [&] {
+    context_.relaxing = false;
+    context_.static_solve = false;
+    rec.iterations = iterations;
+    rec.force_evaluations = evaluations;
+    rec.factorizations = solver.factorizations();
+    rec.solver_seconds = solver_seconds;
+  };
+  try {
+    for (int level = 1; level <= step.load_levels; ++level) {
+      context_.time = t_start + step.duration * level / step.load_levels;
+      for (Index i : free_elements) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
+      evaluate_forces(lists);
+      ++evaluations;
+      double largest = 0.0, sum2 = 0.0;
+      residual(largest, sum2);
+      bool placed = read_moves();
+      long long it = 0;
+      int stalled = 0;
+      for (;; ++it) {
+        if (!std::isfinite(sum2))
+          throw RunFailure("newton: NaN or infinite force in step '" + step.label + "' at load level " +
+                           std::to_string(level));
+        if (largest < step.force_tolerance && placed) break;
+        if (it >= step.max_newton_iterations) {
+          std::ostringstream msg;
+          msg << "newton did not converge in step '" << step.label << "' at load level " << level << "/"
+              << step.load_levels << " after " << it << " iterations: max |f| on a free element is " << largest
+              << " N (force_tolerance " << step.force_tolerance << " N)"
+              << (placed ? "" : ", and the constraints have not reached their targets")
+              << "; raise load_levels, max_newton_iterations or force_tolerance";
+          throw RunFailure(msg.str());
+        }
+        // assemble and solve K_ff du_f = f_f - K_fp du_p; where the tangent
+        // is not positive definite (compressed chains, the descending limb)
+        // its positive part is used instead, so that du lowers the energy
+        const auto t0 = Clock::now();
+        bool solved = false;
+        for (int attempt = 0; attempt < 2; ++attempt) {
+          modified = attempt == 1;
+          assembler.set_positive_part(modified);
+          assembler.begin(slot, move);
+          for (Plugin* p : lists.force) {
+            if (!p->add_tangent(context_, assembler) && !warned_no_tangent_) {
+              warned_no_tangent_ = true;
+              if (options_.progress)
+                std::fprintf(options_.progress,
+                             "warning: a force plugin of step '%s' gives no tangent stiffness (add_tangent); "
+                             "solver newton treats its force as constant\n",
+                             step.label.c_str());
+            }
+          }
+          const auto& correction = assembler.rhs_correction();
+          for (std::size_t k = 0; k < free_elements.size(); ++k) {
+            const Index i = free_elements[k];
+            rhs[3 * k] = s.fx[i] + correction[3 * k];
+            rhs[3 * k + 1] = s.fy[i] + correction[3 * k + 1];
+            rhs[3 * k + 2] = s.fz[i] + correction[3 * k + 2];
+          }
+          solved = solver.solve(assembler, rhs, du);
+          if (solved && solver.negative_pivots() == 0) break;
+        }
+        solver_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+        if (!solved)
+          throw RunFailure("newton: the tangent stiffness could not be factorised in step '" + step.label +
+                           "' at load level " + std::to_string(level) + " (a free part of the model with no stiffness?)");
+        // line search on the energy along du, from forces only: its slope
+        // is g(a) = -f(x + a du) . du (f = -dU/dx). The full step is taken
+        // if the slope there has fallen to half of g(0) in size; else the
+        // minimum in between is found by regula falsi on g. The energy is
+        // C1 (bilinear springs, contacts), so g is continuous even where
+        // the tangent jumps. A step that moves the constraints is taken
+        // whole (the predictor).
+        x0 = s.px;
+        y0 = s.py;
+        z0 = s.pz;
+        auto slope_at = [&](double a) {
+          for (std::size_t k = 0; k < free_elements.size(); ++k) {
+            const Index i = free_elements[k];
+            s.px[i] = x0[i] + a * du[3 * k];
+            s.py[i] = y0[i] + a * du[3 * k + 1];
+            s.pz[i] = z0[i] + a * du[3 * k + 2];
+          }
+          for (Index i : lists.prescribed) {
+            s.px[i] = x0[i] + a * move[3 * i];
+            s.py[i] = y0[i] + a * move[3 * i + 1];
+            s.pz[i] = z0[i] + a * move[3 * i + 2];
+          }
+          evaluate_forces(lists);
+          ++evaluations;
+          residual(largest, sum2);
+          placed = read_moves();
+          double g = 0.0;
+          for (std::size_t k = 0; k < free_elements.size(); ++k) {
+            const Index i = free_elements[k];
+            g -= s.fx[i] * du[3 * k] + s.fy[i] * du[3 * k + 1] + s.fz[i] * du[3 * k + 2];
+          }
+          return g;
+        };
+        const bool moving_constraints = !placed;
+        double g0 = 0.0;
+        for (std::size_t k = 0; k < free_elements.size(); ++k) {
+          const Index i = free_elements[k];
+          g0 -= s.fx[i] * du[3 * k] + s.fy[i] * du[3 * k + 1] + s.fz[i] * du[3 * k + 2];
+        }
+        double alpha = 1.0;
+        double g1 = slope_at(1.0);
+        if (!moving_constraints) {
+          if (!(g0 < 0.0)) {
+            // not a descent direction (the tangent is not positive along
+            // du: compressed springs, the descending limb): walk back
+            // along it if the energy falls that way, else take the step
+            ++stalled;
+          } else if (std::isfinite(g1) && g1 > 0.5 * std::fabs(g0)) {
+            // overshoot: the minimum lies in (0, 1)
+            double a_lo = 0.0, g_lo = g0, a_hi = 1.0, g_hi = g1;
+            for (int k = 0; k < 30; ++k) {
+              const double a = a_lo - g_lo * (a_hi - a_lo) / (g_hi - g_lo);
+              const double g = slope_at(a);
+              alpha = a;
+              if (std::fabs(g) <= 0.5 * std::fabs(g0)) break;
+              if (g > 0) {
+                a_hi = a;
+                g_hi = g;
+                g_lo *= (k % 2) ? 0.5 : 1.0;  // Illinois: no end stays put
+              } else {
+                a_lo = a;
+                g_lo = g;
+                g_hi *= (k % 2) ? 0.5 : 1.0;
+              }
+            }
+          } else if (!std::isfinite(g1)) {
+            for (int k = 0; k < 30 && !std::isfinite(g1); ++k) {
+              alpha *= 0.5;
+              g1 = slope_at(alpha);
+            }
+          }
+        }
+        if (stalled > 5) {
+          std::ostringstream msg;
+          msg << "newton: no descent direction in step '" << step.label << "' at load level " << level << "/"
+              << step.load_levels << " (max |f| " << largest << " N); raise load_levels or force_tolerance";
+          throw RunFailure(msg.str());
+        }
+        if (trace)
+          std::fprintf(stderr, "newton %s level %d it %lld: %s tangent, step %g, max|f| %.3e N on element %u, |f| %.3e N\n",
+                       step.label.c_str(), level, it, modified ? "positive part of the" : "full", alpha, largest,
+                       worst_element, std::sqrt(sum2));
+        ++iterations;
+        ++context_.step;
+      }
+      // the level is in equilibrium: no motion left
+      for (std::size_t i = 0; i < n; ++i) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
+      for (Plugin* p : lists.end) p->end_of_step(context_);
+      progress_.level_done(static_cast<std::uint64_t>(level), context_.time);
+    }
+  } catch (...) {
+    restore();
+    throw;
+  }
+  restore();
+  progress_.end(static_cast<std::uint64_t>(step.load_levels), context_.time);
+  context_.time = t_start + step.duration;
+  rec.steps = iterations;
   record_.total_steps += iterations;
 }
 

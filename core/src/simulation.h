@@ -41,7 +41,10 @@ struct StepRecord {
   bool auto_time_step = false;
   double wall_seconds = 0;
   std::string solver;                        // dynamic | relax (time steps)
-  std::uint64_t iterations = 0;              // relax: FIRE iterations
+  std::uint64_t iterations = 0;              // relax: FIRE iterations; newton: Newton iterations
+  std::uint64_t force_evaluations = 0;       // newton: force evaluations (line search included)
+  std::uint64_t factorizations = 0;          // newton: sparse LDL^T factorisations
+  double solver_seconds = 0;                 // newton: assembly and linear solves (wall)
   std::map<std::string, double> quantities;  // every quantity at the step's end
   double quasi_static() const {
     auto it = quantities.find("quasi_static");
@@ -109,6 +112,9 @@ class Simulation {
   PhaseLists prepare_step(const StepSpec& step);
   void run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   void run_relaxation(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
+  void run_newton(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
+  // one force evaluation as in a time step, without the integration
+  void evaluate_forces(const PhaseLists& lists);
   std::vector<double> stiffness_per_element(const StepSpec& step) const;
   void apply_mass_scaling(const StepSpec& step);
   void check_state(const StepSpec& step);
@@ -124,6 +130,7 @@ class Simulation {
   RunRecord record_;
   Progress progress_;
   bool mass_scaled_ = false;
+  bool warned_no_tangent_ = false;
 };
 
 // Writes run.json (nlohmann::json).

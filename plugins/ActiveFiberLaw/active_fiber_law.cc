@@ -103,6 +103,27 @@ class ActiveFiberLaw final : public myodem::Plugin {
     record_->mean_force = total / static_cast<double>(first_.size());
   }
 
+  bool add_tangent(Context& ctx, myodem::TangentStiffness& k) override {
+    // F = alpha fmax (1 - x^2), x = dl/lc, inside |x| <= 1: slope
+    // -2 alpha fmax x / lc (negative on the descending limb)
+    const double alpha = alpha_();
+    if (alpha == 0.0 || config_.fmax == 0.0) return true;
+    const myodem::State& s = ctx.model.state();
+    for (std::size_t b = 0; b < first_.size(); ++b) {
+      const Index i = first_[b], j = second_[b];
+      const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+      const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double lc = critical_elongation_[b];
+      const double x = (length - rest_length_[b]) / lc;
+      if (x < -1.0 || x > 1.0) continue;
+      const double force = alpha * config_.fmax * (1.0 - x * x);
+      const double slope = -2.0 * alpha * config_.fmax * x / lc;
+      const double inv = 1.0 / length;
+      k.add_central_pair(i, j, slope, force, length, dx * inv, dy * inv, dz * inv);
+    }
+    return true;
+  }
+
   void add_stiffness(const Model&,
                      std::span<double> k_per_element) const override {
     // steepest slope of the law, 2*alpha*fmax/lc, at alpha = max(1, |alpha|)

@@ -182,6 +182,23 @@ class BondSpring final : public myodem::Plugin {
     bonds_->active = false;
   }
 
+  bool add_tangent(Context& ctx, myodem::TangentStiffness& k) override {
+    // F = k_eff * (l - l0) along the bond: slope k_eff (the branch of the
+    // current length), F/l across it; the dashpot has no static part
+    const myodem::State& s = ctx.model.state();
+    const SpringBonds& b = *bonds_;
+    for (std::size_t c = 0; c < b.size(); ++c) {
+      const Index i = b.first[c], j = b.second[c];
+      const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+      const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double elongation = length - b.rest_length[c];
+      const double k_eff = elongation >= 0.0 ? b.stiffness[c] : b.stiffness[c] * b.compression_ratio;
+      const double inv = 1.0 / length;
+      k.add_central_pair(i, j, k_eff, k_eff * elongation, length, dx * inv, dy * inv, dz * inv);
+    }
+    return true;
+  }
+
   void add_stiffness(const Model&,
                      std::span<double> k_per_element) const override {
     // tension stiffness on both ends (the compression branch is softer)

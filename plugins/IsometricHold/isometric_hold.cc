@@ -184,7 +184,9 @@ class IsometricHold final : public myodem::Plugin {
       // level away; approach it by at most 5% of the element radius times
       // the (fictitious, <= 1) step an iteration so that the free elements
       // follow (a jump past a neighbour would turn a spring inside out)
-      if (ctx.relaxing) {
+      // (a static solve, solver="newton", takes the whole move at once and
+      // moves the free elements along)
+      if (ctx.relaxing && !ctx.static_solve) {
         const double limit = 0.05 * s.radius[i] * std::min(1.0, ctx.dt);
         move = std::clamp(move, -limit, limit);
       }

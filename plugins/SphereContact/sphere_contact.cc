@@ -197,6 +197,28 @@ class SphereContact final : public myodem::Plugin {
                                               data.config.stiffness, s);
   }
 
+  bool add_tangent(myodem::Context& ctx, myodem::TangentStiffness& k) override {
+    // an overlapping pair: F = stiffness * (d - reach) < 0 (pushes apart),
+    // slope = stiffness
+    const ContactData& data = *data_;
+    const myodem::State& s = ctx.model.state();
+    const auto first = ctx.contacts.first();
+    const auto second = ctx.contacts.second();
+    const bool masked = !data.in_set.empty();
+    const double stiffness = data.config.stiffness;
+    for (std::size_t c = 0; c < first.size(); ++c) {
+      const Index i = first[c], j = second[c];
+      if (masked && !(data.in_set[i] & data.in_set[j])) continue;
+      const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+      const double reach = s.radius[i] + s.radius[j];
+      const double d2 = dx * dx + dy * dy + dz * dz;
+      if (d2 >= reach * reach || d2 == 0.0) continue;
+      const double d = std::sqrt(d2);
+      k.add_central_pair(i, j, stiffness, stiffness * (d - reach), d, dx / d, dy / d, dz / d);
+    }
+    return true;
+  }
+
   void add_stiffness(const myodem::Model& model,
                      std::span<double> k_per_element) const override {
     const double k = kMaxContactsPerElement * data_->config.stiffness;

@@ -85,6 +85,12 @@ struct Context {
   // fictitious step in (0, 1]: a constraint that moves its elements should
   // move them by at most a small fraction of their size times dt per call.
   bool relaxing = false;
+  // True in a static solve (solver="newton", with relaxing also true): a
+  // constraint aims at its target in one call: it sets the velocity of each
+  // of its elements to (target - position) / dt, the whole move, with no
+  // limit. The host applies these moves as prescribed displacements in its
+  // next linear solve, the free elements moved along with them.
+  bool static_solve = false;
   // Threads a plugin may use inside one phase (myodem run --threads N).
   // Known from init() on; use run_tasks() to spread work over them.
   int threads = 1;
@@ -94,6 +100,26 @@ struct Context {
 // (OpenMP in the host), and returns when all are done. Tasks must not write
 // to the same memory. With threads <= 1 they run in order on this thread.
 void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task);
+
+// The tangent stiffness matrix K = -df/dx (N/m) of the current
+// configuration, assembled by the host for solver="newton" from what each
+// force plugin adds (Plugin::add_tangent). Element blocks are 3x3.
+class TangentStiffness {
+ public:
+  virtual ~TangentStiffness() = default;
+  // A central pair force between elements i and j: of magnitude F(l) along
+  // u = (x_j - x_i) / l, pulling the two together when F > 0 (a stretched
+  // spring), pushing them apart when F < 0 (a contact). `slope` = dF/dl
+  // (N/m) and `force` = F (N) at the current length l (m). Adds the block
+  // slope*u*u^T + (F/l)*(I - u*u^T) to (i,i) and (j,j), its opposite to
+  // (i,j) and (j,i).
+  virtual void add_central_pair(Index i, Index j, double slope, double force, double length, double ux,
+                                double uy, double uz) = 0;
+  // Any block: adds k (3x3, row-major, N/m) to rows of element i, columns of
+  // element j, i.e. k = -d f_i / d x_j. The whole matrix must stay
+  // symmetric: a plugin adding (i,j) with i != j adds (j,i) = k^T too.
+  virtual void add_block(Index i, Index j, const double k[9]) = 0;
+};
 
 // Static facts a plugin states before anything runs, so that the whole
 // experiment can be checked first: the sets, bond families and quantities
@@ -133,6 +159,13 @@ class Plugin {
   // acts on, the sum over all springs attached to it (the host bounds the
   // highest frequency by max_i 2*k_i/m_i, Gershgorin). Called after init().
   virtual void add_stiffness(const Model&, std::span<double> /*k_per_element*/) const {}
+
+  // solver="newton": add the derivative of this plugin's force() (of the
+  // current configuration, Context as in force()) to k, and return true. A
+  // force plugin that returns false (the default) is treated as a constant
+  // force by the Newton solver, which then converges slower or not at all;
+  // the host says so once per run.
+  virtual bool add_tangent(Context&, TangentStiffness&) { return false; }
 };
 
 struct PluginDescriptor {
