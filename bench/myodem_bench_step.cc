@@ -6,7 +6,7 @@
 // kernel_* the spring kernel alone (as LAMMPS's "Bond" line).
 //
 //   myodem_bench_step --nx 25 --ny 20 --nz 20 --steps 10000 [--morton]
-//                     [--speed 1e-3] [--kernel shipped|branchless|blocked|blocked_runs|dispatched]
+//                     [--speed 1e-3] [--kernel shipped|blocked|baseline|reference]
 //   myodem_bench_step --nx 25 --ny 20 --nz 20 --write-lammps lattice.data
 //
 // --write-lammps writes the same lattice (and initial velocities) as a LAMMPS
@@ -62,7 +62,7 @@ Timing run_kernel(const std::string& name, myodem::bench::Lattice& L,
     return run_kernel<K + 1>(name, L, steps, warmup, dt);
   } else {
     std::fprintf(stderr, "myodem_bench_step: unknown --kernel '%s' (shipped, "
-                 "branchless, blocked, blocked_runs, dispatched)\n", name.c_str());
+                 "blocked, baseline, reference)\n", name.c_str());
     std::exit(2);
   }
 }
@@ -74,8 +74,9 @@ void usage() {
                "       [--write-lammps FILE]\n"
                "  --speed: initial velocity components uniform in +-speed (default 1e-3 m/s);\n"
                "           0 leaves every bond at its rest length\n"
-               "  --kernel: shipped (plugins/BondSpring, default), baseline (the same\n"
-               "            loop without AVX2) or reference (the plain loop)\n");
+               "  --kernel: shipped (plugins/BondSpring's packed kernel, default), blocked\n"
+               "            (the previous blocked two-pass kernel), baseline (blocked without\n"
+               "            AVX2) or reference (the plain loop)\n");
 }
 
 long long to_int(const char* text, const char* option) {
@@ -150,6 +151,7 @@ int main(int argc, char** argv) {
                   myodem::bench::bond_coeff_K(L, 1), myodem::bench::bond_coeff_K(L, 2));
       return 0;
     }
+    myodem::bench::prepare_packed(L);  // the shipped kernel's layout, not timed
     const Timing t = run_kernel(kernel_name, L, steps, warmup, dt);
     const double loop_s = t.loop_s, kernel_s = t.kernel_s;
     const double updates = static_cast<double>(L.bond_count()) * static_cast<double>(steps);

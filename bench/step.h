@@ -6,6 +6,7 @@
 #include <cstddef>
 
 #include "BondSpring/bond_spring_kernel.h"
+#include "BondSpring/packed_spring_kernel.h"
 #include "lattice.h"
 
 namespace myodem::bench {
@@ -16,18 +17,41 @@ using SpringKernel = void (*)(std::size_t, const Index*, const Index*,
                               const double*, const double*, const double*,
                               double*, double*, double*);
 
-// the shipped kernel (plugins/BondSpring: blocked, AVX2 chosen at run
-// time), the same loop for baseline x86-64 only, and the plain reference
-// loop, by name
+// the shipped kernel (plugins/BondSpring: PackedSprings, the packed layout
+// and AVX2 arithmetic; its pack of the positions and unpack of the forces
+// are inside the call, as in the plugin), as a kernel of this signature
+inline void packed_kernel(std::size_t, const Index*, const Index*, const double*, const double*,
+                          double, const double* px, const double* py, const double* pz,
+                          double* fx, double* fy, double* fz);
+
+// the shipped kernel, the previous blocked two-pass kernel (AVX2 chosen at
+// run time), the same loop for baseline x86-64 only, and the plain
+// reference loop, by name
 struct NamedKernel {
   const char* name;
   SpringKernel kernel;
 };
 inline constexpr NamedKernel kKernels[] = {
-    {"shipped", &accumulate_spring_forces},
+    {"shipped", &packed_kernel},
+    {"blocked", &accumulate_spring_forces},
     {"baseline", &detail::blocked_spring_forces_baseline},
     {"reference", &reference_spring_forces},
 };
+
+// the packed layout of the lattice being timed (one at a time)
+inline PackedSprings& packed_springs() {
+  static PackedSprings packed;
+  return packed;
+}
+inline void prepare_packed(const Lattice& L, int threads = 1) {
+  packed_springs().build(L.size(), L.first, L.second, L.rest_length, L.stiffness,
+                         L.options.compression_ratio, threads);
+}
+inline void packed_kernel(std::size_t, const Index*, const Index*, const double*, const double*,
+                          double, const double* px, const double* py, const double* pz,
+                          double* fx, double* fy, double* fz) {
+  packed_springs().accumulate(px, py, pz, fx, fy, fz);
+}
 
 inline void clear_forces(Lattice& L) {
   std::fill(L.fx.begin(), L.fx.end(), 0.0);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "bond_spring_kernel.h"
+#include "packed_spring_kernel.h"
 #include "myodem/plugin.h"
 
 namespace {
@@ -39,8 +40,13 @@ struct SpringBonds {
   // chunk_begin[t] .. chunk_begin[t+1]) has both elements in the t-th
   // element range, so the chunks run at once without write conflicts; the
   // bonds from chunk_begin[threads] on cross two ranges and run after them.
-  // Empty with one thread.
+  // Empty with one thread, and without damping (the packed kernel splits
+  // its own copy of the bonds).
   std::vector<std::size_t> chunk_begin;
+  // without damping: the bonds in the packed kernel's layout, one task per
+  // thread (packed_spring_kernel.h)
+  myodem::PackedSprings packed;
+  bool use_packed = false;
   // after finish() the springs no longer act: their energy leaves the
   // model's sum and the quantities keep their last values
   bool active = false;
@@ -137,7 +143,13 @@ class BondSpring final : public myodem::Plugin {
             config_.damping_ratio * 2.0 * std::sqrt(k * reduced_mass);
       }
     }
-    if (ctx.threads > 1) partition(*bonds_, model.element_count(), ctx.threads);
+    if (bonds_->damping.empty()) {
+      bonds_->packed.build(model.element_count(), bonds_->first, bonds_->second, bonds_->rest_length,
+                           bonds_->stiffness, bonds_->compression_ratio, ctx.threads);
+      bonds_->use_packed = true;
+    } else if (ctx.threads > 1) {
+      partition(*bonds_, model.element_count(), ctx.threads);
+    }
     threads_ = ctx.threads;
     bonds_->active = true;
 
@@ -163,6 +175,19 @@ class BondSpring final : public myodem::Plugin {
 
   void force(Context& ctx) override {
     myodem::State& s = ctx.model.state();
+    if (bonds_->use_packed) {
+      // every task packs its element range, then every task runs its bonds
+      // (which read positions of the others' ranges) and adds its range's forces
+      myodem::PackedSprings& packed = bonds_->packed;
+      const std::size_t tasks = packed.tasks();
+      myodem::run_tasks(threads_, tasks, [&](std::size_t t) {
+        packed.pack(t, s.px.data(), s.py.data(), s.pz.data());
+      });
+      myodem::run_tasks(threads_, tasks, [&](std::size_t t) {
+        packed.forces(t, s.fx.data(), s.fy.data(), s.fz.data());
+      });
+      return;
+    }
     const SpringBonds& b = *bonds_;
     if (b.chunk_begin.empty()) {
       apply(s, b, 0, b.size());

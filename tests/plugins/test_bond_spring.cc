@@ -1,35 +1,43 @@
-// The BondSpring kernel (blocked, vectorised, dispatched at run time)
-// against the plain reference loop, on a perturbed lattice with bonds in
-// tension and in compression.
+// The BondSpring kernels against the plain reference loop, on a perturbed
+// lattice with bonds in tension and in compression: the blocked kernel
+// (vectorised, dispatched at run time) and the packed kernel the plugin runs
+// (xyzw records, AVX2 intrinsics, one to three tasks).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
 
 #include "BondSpring/bond_spring_kernel.h"
+#include "BondSpring/packed_spring_kernel.h"
 
 namespace myodem {
 namespace {
 
-TEST(BondSpringKernel, MatchesTheReferenceLoop) {
-  // a 12 x 10 x 9 lattice, 18 neighbours, positions jittered by 5% of the
-  // spacing so that about half the bonds are stretched
+// a 12 x 10 x 9 lattice, 18 neighbours, positions jittered by 5% of the
+// spacing so that about half the bonds are stretched
+struct Jittered {
+  std::vector<double> px, py, pz;
+  std::vector<Index> first, second;
+  std::vector<double> rest, stiffness;
+  std::size_t size() const { return px.size(); }
+};
+
+Jittered jittered_lattice() {
   const int nx = 12, ny = 10, nz = 9;
   const double spacing = 1e-3;
+  Jittered L;
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> jitter(-0.05 * spacing, 0.05 * spacing);
-  std::vector<double> px, py, pz;
   auto id = [&](int i, int j, int k) { return Index((k * ny + j) * nx + i); };
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i) {
-        px.push_back(i * spacing + jitter(rng));
-        py.push_back(j * spacing + jitter(rng));
-        pz.push_back(k * spacing + jitter(rng));
+        L.px.push_back(i * spacing + jitter(rng));
+        L.py.push_back(j * spacing + jitter(rng));
+        L.pz.push_back(k * spacing + jitter(rng));
       }
-  std::vector<Index> first, second;
-  std::vector<double> rest, stiffness;
   for (int k = 0; k < nz; ++k)
     for (int j = 0; j < ny; ++j)
       for (int i = 0; i < nx; ++i)
@@ -41,31 +49,95 @@ TEST(BondSpringKernel, MatchesTheReferenceLoop) {
               const int a = i + di, b = j + dj, c = k + dk;
               if (a < 0 || b < 0 || c < 0 || a >= nx || b >= ny || c >= nz) continue;
               if (id(a, b, c) < id(i, j, k)) continue;
-              first.push_back(id(i, j, k));
-              second.push_back(id(a, b, c));
-              rest.push_back(spacing * std::sqrt(double(n2)));
-              stiffness.push_back(100.0 / std::sqrt(double(n2)));
+              L.first.push_back(id(i, j, k));
+              L.second.push_back(id(a, b, c));
+              L.rest.push_back(spacing * std::sqrt(double(n2)));
+              L.stiffness.push_back(100.0 / std::sqrt(double(n2)));
             }
-  const std::size_t n = px.size();
-  std::vector<double> fx(n), fy(n), fz(n), gx(n), gy(n), gz(n);
   std::size_t stretched = 0;
-  for (std::size_t b = 0; b < first.size(); ++b) {
-    const double l = std::hypot(px[second[b]] - px[first[b]], py[second[b]] - py[first[b]], pz[second[b]] - pz[first[b]]);
-    stretched += l > rest[b];
+  for (std::size_t b = 0; b < L.first.size(); ++b) {
+    const Index i = L.first[b], j = L.second[b];
+    stretched += std::hypot(L.px[j] - L.px[i], L.py[j] - L.py[i], L.pz[j] - L.pz[i]) > L.rest[b];
   }
-  ASSERT_GT(stretched, first.size() / 4);
-  ASSERT_LT(stretched, 3 * first.size() / 4);
-  accumulate_spring_forces(first.size(), first.data(), second.data(), rest.data(), stiffness.data(), 1e-3,
-                           px.data(), py.data(), pz.data(), fx.data(), fy.data(), fz.data());
-  reference_spring_forces(first.size(), first.data(), second.data(), rest.data(), stiffness.data(), 1e-3,
-                          px.data(), py.data(), pz.data(), gx.data(), gy.data(), gz.data());
+  EXPECT_GT(stretched, L.first.size() / 4);
+  EXPECT_LT(stretched, 3 * L.first.size() / 4);
+  return L;
+}
+
+struct Forces {
+  std::vector<double> x, y, z;
+  explicit Forces(std::size_t n) : x(n), y(n), z(n) {}
+};
+
+Forces reference(const Jittered& L, double ratio) {
+  Forces g(L.size());
+  reference_spring_forces(L.first.size(), L.first.data(), L.second.data(), L.rest.data(),
+                          L.stiffness.data(), ratio, L.px.data(), L.py.data(), L.pz.data(), g.x.data(),
+                          g.y.data(), g.z.data());
+  return g;
+}
+
+// within 1e-12 of the largest reference force
+void expect_close(const Forces& f, const Forces& g) {
   double scale = 0;
-  for (std::size_t i = 0; i < n; ++i) scale = std::max(scale, std::fabs(gx[i]));
+  for (std::size_t i = 0; i < g.x.size(); ++i) scale = std::max(scale, std::fabs(g.x[i]));
   ASSERT_GT(scale, 0.0);
-  for (std::size_t i = 0; i < n; ++i) {
-    EXPECT_NEAR(fx[i], gx[i], 1e-12 * scale) << i;
-    EXPECT_NEAR(fy[i], gy[i], 1e-12 * scale) << i;
-    EXPECT_NEAR(fz[i], gz[i], 1e-12 * scale) << i;
+  for (std::size_t i = 0; i < g.x.size(); ++i) {
+    EXPECT_NEAR(f.x[i], g.x[i], 1e-12 * scale) << i;
+    EXPECT_NEAR(f.y[i], g.y[i], 1e-12 * scale) << i;
+    EXPECT_NEAR(f.z[i], g.z[i], 1e-12 * scale) << i;
+  }
+}
+
+TEST(BondSpringKernel, MatchesTheReferenceLoop) {
+  const Jittered L = jittered_lattice();
+  Forces f(L.size());
+  accumulate_spring_forces(L.first.size(), L.first.data(), L.second.data(), L.rest.data(),
+                           L.stiffness.data(), 1e-3, L.px.data(), L.py.data(), L.pz.data(), f.x.data(),
+                           f.y.data(), f.z.data());
+  expect_close(f, reference(L, 1e-3));
+}
+
+// the packed kernel for 1, 2 and 3 tasks, bonds given in a shuffled order,
+// on forces that already hold something (the kernel adds to them); the AVX2
+// and the scalar loop give the same bits; a second call gives the same bits
+TEST(BondSpringKernel, PackedMatchesTheReferenceLoop) {
+  Jittered L = jittered_lattice();
+  std::vector<std::size_t> order(L.first.size());
+  for (std::size_t b = 0; b < order.size(); ++b) order[b] = b;
+  std::shuffle(order.begin(), order.end(), std::mt19937_64(7));
+  Jittered shuffled = L;
+  for (std::size_t b = 0; b < order.size(); ++b) {
+    shuffled.first[b] = L.first[order[b]];
+    shuffled.second[b] = L.second[order[b]];
+    shuffled.rest[b] = L.rest[order[b]];
+    shuffled.stiffness[b] = L.stiffness[order[b]];
+  }
+  for (double ratio : {1.0, 1e-3}) {
+    Forces g = reference(L, ratio);
+    for (std::size_t i = 0; i < L.size(); ++i) g.x[i] += 1.0;  // what was there before
+    for (int threads : {1, 2, 3}) {
+      SCOPED_TRACE(threads);
+      PackedSprings packed;
+      packed.build(L.size(), shuffled.first, shuffled.second, shuffled.rest, shuffled.stiffness, ratio,
+                   threads);
+      EXPECT_EQ(packed.tasks(), static_cast<std::size_t>(threads));
+      Forces f(L.size()), scalar(L.size()), again(L.size());
+      for (Forces* h : {&f, &scalar, &again}) std::fill(h->x.begin(), h->x.end(), 1.0);
+      packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), f.x.data(), f.y.data(), f.z.data());
+      packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), scalar.x.data(), scalar.y.data(),
+                        scalar.z.data(), /*simd=*/false);
+      // the tasks in the reverse order: they are independent
+      for (std::size_t t = packed.tasks(); t-- > 0;) packed.pack(t, L.px.data(), L.py.data(), L.pz.data());
+      for (std::size_t t = packed.tasks(); t-- > 0;) packed.forces(t, again.x.data(), again.y.data(), again.z.data());
+      expect_close(f, g);
+      EXPECT_EQ(f.x, scalar.x);
+      EXPECT_EQ(f.y, scalar.y);
+      EXPECT_EQ(f.z, scalar.z);
+      EXPECT_EQ(f.x, again.x);
+      EXPECT_EQ(f.y, again.y);
+      EXPECT_EQ(f.z, again.z);
+    }
   }
 }
 

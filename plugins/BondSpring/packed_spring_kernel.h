@@ -1,0 +1,332 @@
+// BondSpring's packed kernel: the springs of one family in a kernel-private
+// layout, rebuilt once at init.
+//
+// - Elements: positions and forces as padded xyzw records (32 bytes, one
+//   aligned load or store per element access), packed from the host's SoA
+//   State at the start of each force call and added back at its end.
+// - Bonds: groups of 4 (the 4 first indices, the 4 second indices, the 4
+//   rest lengths, the 4 stiffnesses: 96 contiguous bytes), in an order where
+//   no element is written by two bonds closer than kSpringWindow bonds apart,
+//   so that the read-modify-write of a force never waits for the previous
+//   one (the bonds of one element would otherwise form a chain of
+//   store-to-load forwards). The order is chosen greedily from the bonds
+//   sorted by first element, which keeps the locality of the sort.
+// - Arithmetic: 4 bonds per AVX2 vector (vsqrtpd, vdivpd), written with
+//   intrinsics on the xyzw records (4 loads and a 4x3 transpose instead of
+//   24 scalar loads). No FMA: the operations of the scalar fallback in its
+//   order, so both give the same bits. (A float reciprocal square root with
+//   three Newton steps in double was measured slower than vsqrtpd + vdivpd
+//   on this CPU: bench/README.md.)
+// - Threads: the elements are split into `threads` ranges; task t owns range
+//   t and computes the bonds with both ends in it, plus one-sided copies of
+//   the bonds that cross into another range (it adds only its own end's
+//   force; the other range's task adds the other end). No task writes
+//   another's elements, no serial remainder, and the result is the same
+//   bits for a given thread count.
+//
+// Forces equal reference_spring_forces (bond_spring_kernel.h) up to
+// rounding (the summation order differs). Bond lengths must be > 0.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <vector>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define MYODEM_PACKED_SPRING_X86 1
+#endif
+
+#include "myodem/model.h"
+
+namespace myodem {
+
+struct alignas(32) Vec4 {
+  double x, y, z, w;
+};
+
+// 4 bonds: a[c] -- b[c], c = 0..3
+struct alignas(32) SpringGroup {
+  Index a[4];
+  Index b[4];
+  double rest_length[4];  // m
+  double stiffness[4];    // N/m, tension
+};
+static_assert(sizeof(SpringGroup) == 96);
+
+inline constexpr std::size_t kSpringWindow = 16;  // bonds between two writes of one element
+inline constexpr std::size_t kSpringLookahead = 64;
+
+namespace detail {
+
+// Greedy order of bonds (given sorted by first element): at each position
+// the earliest remaining bond among the next kSpringLookahead whose written
+// elements were not written in the last kSpringWindow positions, else the
+// earliest remaining one. `one_sided`: only `first` is written.
+inline std::vector<std::size_t> spread_writes(const std::vector<Index>& first,
+                                              const std::vector<Index>& second,
+                                              std::size_t elements, bool one_sided) {
+  const std::size_t nb = first.size();
+  std::vector<std::size_t> order;
+  order.reserve(nb);
+  std::vector<long long> last(elements, -1000000);
+  std::vector<char> done(nb, 0);
+  std::size_t head = 0;
+  for (long long pos = 0; pos < static_cast<long long>(nb); ++pos) {
+    while (done[head]) ++head;
+    std::size_t chosen = head;
+    std::size_t seen = 0;
+    for (std::size_t c = head; c < nb && seen < kSpringLookahead; ++c) {
+      if (done[c]) continue;
+      ++seen;
+      const bool free_a = last[first[c]] + static_cast<long long>(kSpringWindow) <= pos;
+      const bool free_b = one_sided || last[second[c]] + static_cast<long long>(kSpringWindow) <= pos;
+      if (free_a && free_b) {
+        chosen = c;
+        break;
+      }
+    }
+    done[chosen] = 1;
+    order.push_back(chosen);
+    last[first[chosen]] = pos;
+    if (!one_sided) last[second[chosen]] = pos;
+  }
+  return order;
+}
+
+// bonds (in the given order) as groups of 4, padded with bonds between two
+// dummy slots (stiffness 0: no force, written only to the dummies)
+inline std::vector<SpringGroup> make_groups(const std::vector<std::size_t>& order,
+                                            const std::vector<Index>& first,
+                                            const std::vector<Index>& second,
+                                            const std::vector<double>& rest_length,
+                                            const std::vector<double>& stiffness, Index dummy) {
+  std::vector<SpringGroup> groups((order.size() + 3) / 4);
+  for (std::size_t q = 0; q < groups.size(); ++q)
+    for (std::size_t c = 0; c < 4; ++c) {
+      const std::size_t k = 4 * q + c;
+      SpringGroup& g = groups[q];
+      if (k < order.size()) {
+        const std::size_t b = order[k];
+        g.a[c] = first[b];
+        g.b[c] = second[b];
+        g.rest_length[c] = rest_length[b];
+        g.stiffness[c] = stiffness[b];
+      } else {
+        g.a[c] = dummy;
+        g.b[c] = dummy + 1;
+        g.rest_length[c] = 1.0;
+        g.stiffness[c] = 0.0;
+      }
+    }
+  return groups;
+}
+
+// scalar version (CPUs without AVX2): the same operations, bond by bond
+template <bool kBothSides>
+inline void spring_groups_scalar(const SpringGroup* __restrict g, std::size_t ngroups,
+                                 double compression_ratio, const Vec4* __restrict p,
+                                 Vec4* __restrict f) {
+  for (std::size_t q = 0; q < ngroups; ++q)
+    for (std::size_t c = 0; c < 4; ++c) {
+      const Index i = g[q].a[c], j = g[q].b[c];
+      const double dx = p[j].x - p[i].x, dy = p[j].y - p[i].y, dz = p[j].z - p[i].z;
+      const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
+      const double elongation = length - g[q].rest_length[c];
+      const double factor = elongation > 0.0 ? 1.0 : compression_ratio;
+      const double scale = g[q].stiffness[c] * factor * elongation / length;
+      f[i].x += scale * dx;
+      f[i].y += scale * dy;
+      f[i].z += scale * dz;
+      if (kBothSides) {
+        f[j].x -= scale * dx;
+        f[j].y -= scale * dy;
+        f[j].z -= scale * dz;
+      }
+    }
+}
+
+#ifdef MYODEM_PACKED_SPRING_X86
+template <bool kBothSides>
+__attribute__((target("avx2"))) inline void spring_groups_avx2(
+    const SpringGroup* __restrict g, std::size_t ngroups, double compression_ratio,
+    const Vec4* __restrict p, Vec4* __restrict f) {
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d ratio = _mm256_set1_pd(compression_ratio);
+  const __m256d zero = _mm256_setzero_pd();
+  double* fd = &f[0].x;
+  const double* pd = &p[0].x;
+  for (std::size_t q = 0; q < ngroups; ++q) {
+    const SpringGroup& G = g[q];
+    const std::size_t i0 = 4 * std::size_t{G.a[0]}, i1 = 4 * std::size_t{G.a[1]};
+    const std::size_t i2 = 4 * std::size_t{G.a[2]}, i3 = 4 * std::size_t{G.a[3]};
+    const std::size_t j0 = 4 * std::size_t{G.b[0]}, j1 = 4 * std::size_t{G.b[1]};
+    const std::size_t j2 = 4 * std::size_t{G.b[2]}, j3 = 4 * std::size_t{G.b[3]};
+    const __m256d d0 = _mm256_sub_pd(_mm256_load_pd(pd + j0), _mm256_load_pd(pd + i0));
+    const __m256d d1 = _mm256_sub_pd(_mm256_load_pd(pd + j1), _mm256_load_pd(pd + i1));
+    const __m256d d2 = _mm256_sub_pd(_mm256_load_pd(pd + j2), _mm256_load_pd(pd + i2));
+    const __m256d d3 = _mm256_sub_pd(_mm256_load_pd(pd + j3), _mm256_load_pd(pd + i3));
+    // transpose: dx, dy, dz of the 4 bonds
+    const __m256d t0 = _mm256_unpacklo_pd(d0, d1);  // x0 x1 z0 z1
+    const __m256d t1 = _mm256_unpackhi_pd(d0, d1);  // y0 y1 w0 w1
+    const __m256d t2 = _mm256_unpacklo_pd(d2, d3);  // x2 x3 z2 z3
+    const __m256d t3 = _mm256_unpackhi_pd(d2, d3);  // y2 y3 w2 w3
+    const __m256d dx = _mm256_permute2f128_pd(t0, t2, 0x20);
+    const __m256d dy = _mm256_permute2f128_pd(t1, t3, 0x20);
+    const __m256d dz = _mm256_permute2f128_pd(t0, t2, 0x31);
+    // the scalar loop's operations in its order (no FMA): the same bits
+    const __m256d r2 =
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+    const __m256d length = _mm256_sqrt_pd(r2);
+    const __m256d elongation = _mm256_sub_pd(length, _mm256_load_pd(G.rest_length));
+    const __m256d factor = _mm256_blendv_pd(ratio, one, _mm256_cmp_pd(elongation, zero, _CMP_GT_OQ));
+    const __m256d scale = _mm256_div_pd(
+        _mm256_mul_pd(_mm256_mul_pd(_mm256_load_pd(G.stiffness), factor), elongation), length);
+    const __m256d f0 = _mm256_mul_pd(_mm256_permute4x64_pd(scale, 0x00), d0);
+    const __m256d f1 = _mm256_mul_pd(_mm256_permute4x64_pd(scale, 0x55), d1);
+    const __m256d f2 = _mm256_mul_pd(_mm256_permute4x64_pd(scale, 0xaa), d2);
+    const __m256d f3 = _mm256_mul_pd(_mm256_permute4x64_pd(scale, 0xff), d3);
+    _mm256_store_pd(fd + i0, _mm256_add_pd(_mm256_load_pd(fd + i0), f0));
+    if (kBothSides) _mm256_store_pd(fd + j0, _mm256_sub_pd(_mm256_load_pd(fd + j0), f0));
+    _mm256_store_pd(fd + i1, _mm256_add_pd(_mm256_load_pd(fd + i1), f1));
+    if (kBothSides) _mm256_store_pd(fd + j1, _mm256_sub_pd(_mm256_load_pd(fd + j1), f1));
+    _mm256_store_pd(fd + i2, _mm256_add_pd(_mm256_load_pd(fd + i2), f2));
+    if (kBothSides) _mm256_store_pd(fd + j2, _mm256_sub_pd(_mm256_load_pd(fd + j2), f2));
+    _mm256_store_pd(fd + i3, _mm256_add_pd(_mm256_load_pd(fd + i3), f3));
+    if (kBothSides) _mm256_store_pd(fd + j3, _mm256_sub_pd(_mm256_load_pd(fd + j3), f3));
+  }
+}
+
+inline bool packed_springs_use_avx2() {
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes;
+}
+#endif
+
+}  // namespace detail
+
+// The springs of one family in the packed layout, for `threads` tasks.
+class PackedSprings {
+ public:
+  PackedSprings() = default;
+
+  // bonds first[b] -- second[b] among `elements` elements; the arrays are
+  // not kept. `threads` >= 1 tasks, element range t = [t n / T, (t+1) n / T).
+  void build(std::size_t elements, const std::vector<Index>& first, const std::vector<Index>& second,
+             const std::vector<double>& rest_length, const std::vector<double>& stiffness,
+             double compression_ratio, int threads) {
+    n_ = elements;
+    tasks_ = static_cast<std::size_t>(std::max(1, threads));
+    ratio_ = compression_ratio;
+    range_begin_.resize(tasks_ + 1);
+    for (std::size_t t = 0; t <= tasks_; ++t) range_begin_[t] = t * n_ / tasks_;
+    auto range_of = [&](Index e) {
+      return std::min(tasks_ - 1, static_cast<std::size_t>(e) * tasks_ / n_);
+    };
+    // bonds of each task, sorted by first element (own end first)
+    struct List {
+      std::vector<Index> first, second;
+      std::vector<double> rest_length, stiffness;
+      void add(Index a, Index b, double l0, double k) {
+        first.push_back(a);
+        second.push_back(b);
+        rest_length.push_back(l0);
+        stiffness.push_back(k);
+      }
+    };
+    std::vector<List> both(tasks_), one(tasks_);
+    for (std::size_t b = 0; b < first.size(); ++b) {
+      const Index i = first[b], j = second[b];
+      const std::size_t ri = range_of(i), rj = range_of(j);
+      if (ri == rj) {
+        both[ri].add(i, j, rest_length[b], stiffness[b]);
+      } else {
+        one[ri].add(i, j, rest_length[b], stiffness[b]);
+        one[rj].add(j, i, rest_length[b], stiffness[b]);
+      }
+    }
+    both_.assign(tasks_, {});
+    one_.assign(tasks_, {});
+    for (std::size_t t = 0; t < tasks_; ++t) {
+      const Index dummy = static_cast<Index>(n_ + 2 * t);
+      for (List* l : {&both[t], &one[t]}) {
+        std::vector<std::size_t> by_first(l->first.size());
+        for (std::size_t k = 0; k < by_first.size(); ++k) by_first[k] = k;
+        std::stable_sort(by_first.begin(), by_first.end(), [&](std::size_t x, std::size_t y) {
+          return l->first[x] != l->first[y] ? l->first[x] < l->first[y] : l->second[x] < l->second[y];
+        });
+        List sorted;
+        for (std::size_t k : by_first)
+          sorted.add(l->first[k], l->second[k], l->rest_length[k], l->stiffness[k]);
+        const bool one_sided = l == &one[t];
+        const std::vector<std::size_t> order =
+            detail::spread_writes(sorted.first, sorted.second, n_ + 2 * tasks_, one_sided);
+        (one_sided ? one_ : both_)[t] = detail::make_groups(order, sorted.first, sorted.second,
+                                                            sorted.rest_length, sorted.stiffness, dummy);
+      }
+    }
+    const std::size_t slots = n_ + 2 * tasks_;
+    pos_.assign(slots, Vec4{0, 0, 0, 0});
+    force_.assign(slots, Vec4{0, 0, 0, 0});
+    for (std::size_t t = 0; t < tasks_; ++t) pos_[n_ + 2 * t + 1].x = 1.0;  // dummy bond length 1
+  }
+
+  std::size_t tasks() const { return tasks_; }
+  std::size_t bond_slots() const {
+    std::size_t s = 0;
+    for (std::size_t t = 0; t < tasks_; ++t) s += 4 * (both_[t].size() + one_[t].size());
+    return s;
+  }
+
+  // Task t, first half: packs the positions of its element range and
+  // clears their forces. All tasks must finish this before any runs forces().
+  void pack(std::size_t t, const double* px, const double* py, const double* pz) {
+    Vec4* __restrict p = pos_.data();
+    Vec4* __restrict f = force_.data();
+    for (std::size_t e = range_begin_[t]; e < range_begin_[t + 1]; ++e) {
+      p[e] = Vec4{px[e], py[e], pz[e], 0.0};
+      f[e] = Vec4{0.0, 0.0, 0.0, 0.0};
+    }
+  }
+
+  // Task t, second half: its bonds, then adds the forces of its element
+  // range to fx, fy, fz. `simd` false: the scalar loop (for the tests).
+  void forces(std::size_t t, double* fx, double* fy, double* fz, bool simd = true) {
+    const Vec4* p = pos_.data();
+    Vec4* f = force_.data();
+#ifdef MYODEM_PACKED_SPRING_X86
+    if (simd && detail::packed_springs_use_avx2()) {
+      detail::spring_groups_avx2<true>(both_[t].data(), both_[t].size(), ratio_, p, f);
+      detail::spring_groups_avx2<false>(one_[t].data(), one_[t].size(), ratio_, p, f);
+    } else
+#endif
+    {
+      detail::spring_groups_scalar<true>(both_[t].data(), both_[t].size(), ratio_, p, f);
+      detail::spring_groups_scalar<false>(one_[t].data(), one_[t].size(), ratio_, p, f);
+    }
+    for (std::size_t e = range_begin_[t]; e < range_begin_[t + 1]; ++e) {
+      fx[e] += f[e].x;
+      fy[e] += f[e].y;
+      fz[e] += f[e].z;
+    }
+  }
+
+  // serial convenience: every task in turn
+  void accumulate(const double* px, const double* py, const double* pz, double* fx, double* fy,
+                  double* fz, bool simd = true) {
+    for (std::size_t t = 0; t < tasks_; ++t) pack(t, px, py, pz);
+    for (std::size_t t = 0; t < tasks_; ++t) forces(t, fx, fy, fz, simd);
+  }
+
+ private:
+  std::size_t n_ = 0, tasks_ = 1;
+  double ratio_ = 1.0;
+  std::vector<std::size_t> range_begin_;
+  std::vector<std::vector<SpringGroup>> both_, one_;
+  std::vector<Vec4> pos_, force_;  // n elements, then 2 dummy slots per task
+};
+
+}  // namespace myodem
