@@ -25,9 +25,10 @@
   <Param name="epimysium_modulus" value="0.1e6" unit="Pa" doc="epimysium Young's modulus (not given by the paper)"/>
   <Param name="contact_stiffness" value="100" unit="N/m" doc="fiber-fiber contact penalty stiffness (Figure 6b branch 3)"/>
   <Param name="vtk_every" value="1000000000" unit="1" doc="steps between VTK snapshots (besides the start and each step's end)"/>
-  <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
+  <Param name="damping" value="200" unit="1/s" doc="global viscous damping (2000, as for the single fiber, overdamps the soft fiber/ECM modes: the model then creeps to equilibrium for seconds)"/>
   <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a run whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
+  <Param name="max_residual_force" value="0" unit="N" doc="fail a run whose largest net force on a free element exceeds this at a step's end (0: no check)"/>
   <Param name="solver" value="dynamic" doc="dynamic (explicit time integration), relax (FIRE) or newton (Newton-Raphson at each load level)"/>
   <Param name="load_levels" value="10" unit="1" doc="relax, newton: load levels per step"/>
   <Param name="force_tolerance" value="1e-6" unit="N" doc="relax, newton: equilibrium when max |f| on a free element is below this"/>
@@ -49,14 +50,14 @@
   <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="${stretch_duration}+${settle}"/>
   <ActiveFiberLaw family="fiber" alpha="alpha" fmax="0.3" lc_ratio="0.56"/>
   <PennationSensor name="pennation" axis="z"/>
-  <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,kinetic_energy,elastic_energy,quasi_static"/>
+  <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,kinetic_energy,elastic_energy,quasi_static,residual_force"/>
   <VtkWriter folder="vtk" every="${vtk_every}"/>
   <ModelPicture file="model.png" hide="epimysium" title="${title}"/>
 
   <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}"
-        solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_newton_iterations="${max_newton_iterations}"/>
+        max_residual_force="${max_residual_force}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_newton_iterations="${max_newton_iterations}"/>
   <Step label="activate" duration="${ramp_duration}+${settle}" max_quasi_static="${max_quasi_static}"
-        solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_newton_iterations="${max_newton_iterations}"/>
+        max_residual_force="${max_residual_force}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_newton_iterations="${max_newton_iterations}"/>
 
   <SweepTable>
     <Column name="F_passive" unit="N" quantity="hold.reaction" step="stretch"/>

@@ -84,7 +84,8 @@ const std::vector<HostElement>& host_elements() {
                   real_param("force_tolerance", "1e-6", "N", "relax, newton: converged when max |f| on free elements is below this"),
                   int_param("max_iterations", "1000000", "relax: FIRE iterations allowed per level"),
                   int_param("max_newton_iterations", "100", "newton: Newton iterations allowed per level"),
-                  real_param("max_quasi_static", "0", "1", "fail the run if kinetic/elastic energy exceeds this at the step's end (0: no check)")}});
+                  real_param("max_quasi_static", "0", "1", "fail the run if kinetic/elastic energy exceeds this at the step's end (0: no check)"),
+                  real_param("max_residual_force", "0", "N", "fail the run if the largest net force on a free element exceeds this at the step's end (0: no check)")}});
     e.push_back({"SweepTable", "How `myodem sweep` tabulates its points: one Column each.", {}});
     e.push_back({"Column", "A column of the sweep table: a quantity at the end of a step, or an expression of earlier columns.",
                  {required_string("name", "column name"),
@@ -446,7 +447,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
 
   // 3. steps and plugins, in document order
   std::vector<Declared> declared;
-  for (const char* builtin : {"time", "step", "kinetic_energy", "elastic_energy", "quasi_static"})
+  for (const char* builtin : {"time", "step", "kinetic_energy", "elastic_energy", "quasi_static", "residual_force"})
     declared.push_back({"quantity", builtin, 0, 0, "host"});
   struct Ref {
     std::string kind, name, param;
@@ -576,6 +577,8 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         if (step.max_newton_iterations < 1) reader.fail(line, "Step", "max_newton_iterations", "must be >= 1");
         step.max_quasi_static = v["max_quasi_static"].real;
         if (step.max_quasi_static < 0) reader.fail(line, "Step", "max_quasi_static", "must be >= 0");
+        step.max_residual_force = v["max_residual_force"].real;
+        if (step.max_residual_force < 0) reader.fail(line, "Step", "max_residual_force", "must be >= 0");
         if (!built)
           reader.fail(line, "Step", "", "time step '" + step.label +
                                             "' comes before any build step: put a <Step> without duration with a builder first");

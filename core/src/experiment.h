@@ -51,6 +51,11 @@ struct StepSpec {
   // quasi-static guard: the run fails if quasi_static exceeds this at the
   // end of the step (0: no guard)
   double max_quasi_static = 0.0;
+  // equilibrium guard: the run fails if residual_force (the largest net
+  // force on a free element) exceeds this at the end of the step (0: none).
+  // Unlike the energy ratio it also catches an overdamped model creeping
+  // slowly towards equilibrium.
+  double max_residual_force = 0.0;
   // plugins active in this step, in document order (indices into instances)
   std::vector<std::size_t> active;
   // plugins whose last active step this is (finish() after it)

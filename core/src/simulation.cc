@@ -59,6 +59,17 @@ Simulation::Simulation(Experiment& experiment, RunOptions options)
   model_.publish({"step", "1", "time steps done", [this] { return static_cast<double>(context_.step); }});
   model_.publish({"kinetic_energy", "J", "kinetic energy of the free elements", [this] { return model_.kinetic_energy(); }});
   model_.publish({"elastic_energy", "J", "energy stored in the bonds and contacts", [this] { return model_.elastic_energy(); }});
+  model_.publish({"residual_force", "N",
+                  "largest net force on a free element at the last force evaluation (0 at static equilibrium)",
+                  [this] {
+                    const State& s = model_.state();
+                    double largest = 0.0;
+                    for (std::size_t i = 0; i < s.size(); ++i) {
+                      if (s.prescribed[i]) continue;
+                      largest = std::max(largest, s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i]);
+                    }
+                    return std::sqrt(largest);
+                  }});
   model_.publish({"quasi_static", "1", "kinetic / elastic energy (small: quasi-static)", [this] {
                     const double elastic = model_.elastic_energy();
                     const double kinetic = model_.kinetic_energy();
@@ -248,6 +259,16 @@ void Simulation::run_time_step(std::size_t index) {
       msg << "step '" << step.label << "' is not quasi-static at its end: kinetic/elastic energy " << q
           << " > max_quasi_static " << step.max_quasi_static
           << "; lengthen the step (slower stretch or ramp) or add damping";
+      throw RunFailure(msg.str());
+    }
+  }
+  if (step.max_residual_force > 0) {
+    const double r = rec.quantities["residual_force"];
+    if (!(r <= step.max_residual_force)) {
+      std::ostringstream msg;
+      msg << "step '" << step.label << "' is not in equilibrium at its end: a free element feels a net force of " << r
+          << " N > max_residual_force " << step.max_residual_force
+          << " N; lengthen the step (a longer settle), or lower the damping if the model creeps (overdamped)";
       throw RunFailure(msg.str());
     }
   }

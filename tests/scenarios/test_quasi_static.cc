@@ -1,8 +1,11 @@
 // The quasi-static options against the plain dynamic run (performance
 // issue, part 2): mass scaling, time-scaled ramps guarded by the
-// quasi-static indicator, and relaxation (FIRE). F_passive and F_global at
-// global strains -10%, 0 and +10% must agree with the dynamic reference
-// within 1% (plus 1e-9 N, for the forces that are zero: F_passive at 0%).
+// quasi-static indicator, and the static solvers (FIRE relaxation, Newton).
+// F_passive and F_global at global strains -10%, 0 and +10% must agree with
+// the dynamic reference within 1% (plus 1e-9 N, for the forces that are
+// zero: F_passive at 0%), for the single fiber and for a coarse pennate MTC
+// (24 fibers, 1,028 elements; the static solvers do not converge on it, see
+// README.md, so only mass scaling and time-scaled ramps are checked there).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -17,10 +20,10 @@ struct Forces {
 };
 
 Forces run_point(const test::TempDir& dir, const std::string& tag, double strain,
-                 std::map<std::string, std::string> overrides) {
+                 std::map<std::string, std::string> overrides,
+                 const std::string& scenario = "single_fiber_isometric.xml") {
   overrides["strain"] = std::to_string(strain);
-  auto run = test::run_experiment(test::scenario("single_fiber_isometric.xml"), overrides,
-                                  dir / (tag + std::to_string(strain)));
+  auto run = test::run_experiment(test::scenario(scenario), overrides, dir / (tag + std::to_string(strain)));
   EXPECT_EQ(run.record().status, "completed") << tag << ": " << run.record().message;
   return {run.final("stretch", "hold.reaction"), run.final("activate", "hold.reaction")};
 }
@@ -38,9 +41,10 @@ Forces reference_at(double strain) {
   return cache[strain] = run_point(dir, "ref", strain, kReference);
 }
 
-void expect_close(const Forces& reference, const Forces& other, const std::string& what) {
-  EXPECT_NEAR(other.passive, reference.passive, 0.01 * std::fabs(reference.passive) + 1e-9) << what << " F_passive";
-  EXPECT_NEAR(other.global, reference.global, 0.01 * std::fabs(reference.global) + 1e-9) << what << " F_global";
+// within 1% plus `floor` (N), for forces that are (near) zero
+void expect_close(const Forces& reference, const Forces& other, const std::string& what, double floor = 1e-9) {
+  EXPECT_NEAR(other.passive, reference.passive, 0.01 * std::fabs(reference.passive) + floor) << what << " F_passive";
+  EXPECT_NEAR(other.global, reference.global, 0.01 * std::fabs(reference.global) + floor) << what << " F_global";
 }
 
 class QuasiStatic : public ::testing::TestWithParam<double> {
@@ -73,7 +77,88 @@ TEST_P(QuasiStatic, RelaxationMatchesTheDynamicRun) {
   expect_close(reference, run_point(dir, "relax", strain, relax), "relaxation");
 }
 
+TEST_P(QuasiStatic, NewtonMatchesTheDynamicRun) {
+  const double strain = GetParam();
+  const Forces reference = reference_at(strain);
+  auto newton = kReference;
+  newton["solver"] = "newton";
+  newton["load_levels"] = "4";
+  expect_close(reference, run_point(dir, "newton", strain, newton), "newton");
+}
+
 INSTANTIATE_TEST_SUITE_P(SingleFiber, QuasiStatic, ::testing::Values(-0.1, 0.0, 0.1));
+
+// The coarse pennate MTC (20 degrees), damping 200 1/s (its default).
+// Reference: physical masses, 50 ms stretch, 100 ms settles, 100 ms ramp
+// (about 840,000 steps of 0.42 us, ~20 s a point). At -10% the MTC is slack
+// and both forces are near zero (a few mN) and depend on the path: the
+// tolerance is 1% plus 1% of the model's force scale, 24 fibers x 0.3 N
+// (72 mN). The model has several equilibria
+// near each other (F_passive at +10% lands between 28.43 and 28.88 N
+// depending on the path, each with residual forces below 1e-4 N; see
+// xml_scenarios/README.md), so the faster protocols below are chosen to
+// follow the reference's path, and this test also guards that.
+const std::map<std::string, std::string> kCoarsePennate = {
+    {"fibers", "24"}, {"element_radius", "1e-3"}, {"aponeurosis_layers", "1"}, {"finger_length", "1"}};
+constexpr double kPennateFloor = 1e-2 * 24 * 0.3;  // N
+
+std::map<std::string, std::string> coarse_pennate(std::map<std::string, std::string> protocol) {
+  protocol.insert(kCoarsePennate.begin(), kCoarsePennate.end());
+  return protocol;
+}
+
+const std::map<std::string, std::string> kPennateReference = {
+    {"stretch_duration", "0.05"}, {"settle", "0.1"}, {"ramp_duration", "0.1"}};
+
+Forces pennate_reference_at(double strain) {
+  static std::map<double, Forces> cache;
+  static test::TempDir dir{"qspref"};
+  auto it = cache.find(strain);
+  if (it != cache.end()) return it->second;
+  return cache[strain] = run_point(dir, "ref", strain, coarse_pennate(kPennateReference), "pennate_mtc.xml");
+}
+
+class QuasiStaticPennate : public ::testing::TestWithParam<double> {
+ protected:
+  test::TempDir dir{"qsp"};
+};
+
+TEST_P(QuasiStaticPennate, MassScalingMatchesTheDynamicRun) {
+  const double strain = GetParam();
+  const Forces reference = pennate_reference_at(strain);
+  auto scaled = kPennateReference;
+  scaled["mass_scaling"] = "3e-6";  // 7 times the physical stable step
+  scaled["max_residual_force"] = "1e-2";
+  expect_close(reference, run_point(dir, "mass", strain, coarse_pennate(scaled), "pennate_mtc.xml"),
+               "mass scaling", kPennateFloor);
+}
+
+TEST_P(QuasiStaticPennate, TimeScaledRampsGuardedByTheIndicatorMatchTheDynamicRun) {
+  const double strain = GetParam();
+  const Forces reference = pennate_reference_at(strain);
+  // the guard is the residual force (0.14% of the force scale): the
+  // energy ratio means little for a slack MTC (-10%), whose elastic energy
+  // is near zero
+  const std::map<std::string, std::string> fast = {{"stretch_duration", "0.02"}, {"settle", "0.05"},
+                                                   {"ramp_duration", "0.05"}, {"max_residual_force", "1e-2"}};
+  expect_close(reference, run_point(dir, "fast", strain, coarse_pennate(fast), "pennate_mtc.xml"), "time-scaled",
+               kPennateFloor);
+}
+
+TEST(QuasiStaticGuard, ACreepingModelFailsTheResidualForceGuard) {
+  // overdamped (2000 1/s) and sampled 20 ms after the stretch: the energy
+  // ratio is small but the model is still far from equilibrium
+  test::TempDir dir{"creep"};
+  auto run = test::run_experiment(test::scenario("pennate_mtc.xml"),
+                                  coarse_pennate({{"strain", "0.1"}, {"damping", "2000"}, {"mass_scaling", "1e-5"},
+                                                  {"stretch_duration", "0.01"}, {"settle", "0.02"},
+                                                  {"ramp_duration", "0.01"}, {"max_residual_force", "1e-3"}}),
+                                  dir / "run");
+  EXPECT_EQ(run.record().status, "failed");
+  EXPECT_NE(run.record().message.find("not in equilibrium"), std::string::npos) << run.record().message;
+}
+
+INSTANTIATE_TEST_SUITE_P(CoarsePennate, QuasiStaticPennate, ::testing::Values(-0.1, 0.0, 0.1));
 
 TEST(QuasiStaticGuard, TooFastARampFailsTheRun) {
   test::TempDir dir{"guard"};
