@@ -123,7 +123,9 @@ class QuasiStaticPennate : public ::testing::TestWithParam<double> {
   test::TempDir dir{"qsp"};
 };
 
-TEST_P(QuasiStaticPennate, MassScalingMatchesTheDynamicRun) {
+// one test per strain (ctest runs each test in its own process, so the
+// reference is computed once per strain this way)
+TEST_P(QuasiStaticPennate, MassScalingAndTimeScaledRampsMatchTheDynamicRun) {
   const double strain = GetParam();
   const Forces reference = pennate_reference_at(strain);
   auto scaled = kPennateReference;
@@ -131,11 +133,6 @@ TEST_P(QuasiStaticPennate, MassScalingMatchesTheDynamicRun) {
   scaled["max_residual_force"] = "1e-2";
   expect_close(reference, run_point(dir, "mass", strain, coarse_pennate(scaled), "pennate_mtc.xml"),
                "mass scaling", kPennateFloor);
-}
-
-TEST_P(QuasiStaticPennate, TimeScaledRampsGuardedByTheIndicatorMatchTheDynamicRun) {
-  const double strain = GetParam();
-  const Forces reference = pennate_reference_at(strain);
   // the guard is the residual force (0.14% of the force scale): the
   // energy ratio means little for a slack MTC (-10%), whose elastic energy
   // is near zero
