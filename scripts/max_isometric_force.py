@@ -31,8 +31,13 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FMAX = 0.3  # N per fiber
 
 # architecture, scenario, paper value (N), coarse overrides, paper overrides
-COARSE_TIMING = {"stretch_duration": "0.01", "settle": "0.02", "ramp_duration": "0.1",
-                 "max_quasi_static": "1e-3"}
+# coarse protocol: 100 ms ramp, 100 ms settles, masses scaled to a 3 us step
+# (validated against physical masses on the coarse pennate MTC,
+# tests/scenarios/test_quasi_static.cc), and a run that has not reached
+# equilibrium (a free element feeling more than 10 mN) fails instead of
+# giving a number
+COARSE_TIMING = {"stretch_duration": "0.01", "settle": "0.1", "ramp_duration": "0.1",
+                 "mass_scaling": "3e-6", "max_residual_force": "1e-2"}
 ARCHITECTURES = [
     ("1 fiber + tendons", "single_fiber_isometric.xml", 0.3, {"fiber_springs": None}, 1),
     ("parallelepiped, aligned", "mtc_parallelepiped_aligned.xml", 104.1, {"fibers": "16"}, 400),

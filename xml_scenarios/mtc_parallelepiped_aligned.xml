@@ -23,9 +23,10 @@
   <Param name="epimysium_modulus" value="0.1e6" unit="Pa" doc="epimysium Young's modulus (not given by the paper)"/>
   <Param name="contact_stiffness" value="100" unit="N/m" doc="fiber-fiber contact penalty stiffness (Figure 6b branch 3)"/>
   <Param name="vtk_every" value="1000000000" unit="1" doc="steps between VTK snapshots (besides the start and each step's end)"/>
-  <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
+  <Param name="damping" value="200" unit="1/s" doc="global viscous damping (2000, as for the single fiber, overdamps the soft fiber/ECM modes: the model then creeps to equilibrium for seconds)"/>
   <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a run whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
+  <Param name="max_residual_force" value="0" unit="N" doc="fail a run whose largest net force on a free element exceeds this at a step's end (0: no check)"/>
 
   <Step label="build">
     <BuildEquivalentMTC shape="parallelepiped" fiber_angle="${angle}" fibers="${fibers}" element_radius="${element_radius}"/>
@@ -43,12 +44,12 @@
   <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="${stretch_duration}+${settle}"/>
   <ActiveFiberLaw family="fiber" alpha="alpha" fmax="0.3" lc_ratio="0.56"/>
   <PennationSensor name="pennation" axis="z"/>
-  <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,kinetic_energy,elastic_energy,quasi_static"/>
+  <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,kinetic_energy,elastic_energy,quasi_static,residual_force"/>
   <VtkWriter folder="vtk" every="${vtk_every}"/>
   <ModelPicture file="model.png" hide="epimysium" title="${title}"/>
 
-  <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}"/>
-  <Step label="activate" duration="${ramp_duration}+${settle}" max_quasi_static="${max_quasi_static}"/>
+  <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
+  <Step label="activate" duration="${ramp_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
 
   <SweepTable>
     <Column name="F_passive" unit="N" quantity="hold.reaction" step="stretch"/>

@@ -27,6 +27,7 @@
   <Param name="load_levels" value="10" unit="1" doc="relax: load levels per step"/>
   <Param name="force_tolerance" value="1e-10" unit="N" doc="relax: residual force tolerance"/>
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a point whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
+  <Param name="max_residual_force" value="0" unit="N" doc="fail a run whose largest net force on a free element exceeds this at a step's end (0: no check)"/>
   <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
 
   <Step label="build">
@@ -41,8 +42,8 @@
   <ForceSensor file="force.csv" every="20000"
                quantities="hold.reaction,hold.strain,fiber.strain,alpha,kinetic_energy,elastic_energy,quasi_static"/>
 
-  <Step label="stretch" duration="${stretch_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}"/>
-  <Step label="activate" duration="${ramp_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}"/>
+  <Step label="stretch" duration="${stretch_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
+  <Step label="activate" duration="${ramp_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
 
   <SweepTable>
     <Column name="fiber_strain" unit="1" quantity="fiber.strain" step="activate"/>

@@ -122,6 +122,10 @@ class ConstantPull final : public myodem::Plugin {
   }
 
   // Phase force: add to f, never overwrite it (other plugins add theirs).
+  // solver="newton": a dead load does not change with the positions, its
+  // tangent stiffness is zero (returning true says so)
+  bool add_tangent(Context&, myodem::TangentStiffness&) override { return true; }
+
   void force(Context& ctx) override {
     double factor = 1.0;
     if (config_.ramp > 0.0)
