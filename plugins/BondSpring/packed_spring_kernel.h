@@ -3,7 +3,9 @@
 //
 // - Elements: positions and forces as padded xyzw records (32 bytes, one
 //   aligned load or store per element access), packed from the host's SoA
-//   State at the start of each force call and added back at its end.
+//   State at the start of each force call and added back at its end. Only
+//   the elements the family's bonds touch are packed (in model order), so
+//   a family of a few bonds in a large model costs a few bonds.
 // - Bonds: groups of 4 (the 4 first indices, the 4 second indices, the 4
 //   rest lengths, the 4 stiffnesses: 96 contiguous bytes), in an order where
 //   no element is written by two bonds closer than kSpringWindow bonds apart,
@@ -17,7 +19,7 @@
 //   order, so both give the same bits. (A float reciprocal square root with
 //   three Newton steps in double was measured slower than vsqrtpd + vdivpd
 //   on this CPU: bench/README.md.)
-// - Threads: the elements are split into `threads` ranges; task t owns range
+// - Threads: the (packed) elements are split into `threads` ranges; task t owns range
 //   t and computes the bonds with both ends in it, plus one-sided copies of
 //   the bonds that cross into another range (it adds only its own end's
 //   force; the other range's task adds the other end). No task writes
@@ -215,10 +217,27 @@ class PackedSprings {
 
   // bonds first[b] -- second[b] among `elements` elements; the arrays are
   // not kept. `threads` >= 1 tasks, element range t = [t n / T, (t+1) n / T).
-  void build(std::size_t elements, const std::vector<Index>& first, const std::vector<Index>& second,
-             const std::vector<double>& rest_length, const std::vector<double>& stiffness,
-             double compression_ratio, int threads) {
-    n_ = elements;
+  void build(std::size_t elements, const std::vector<Index>& first_global,
+             const std::vector<Index>& second_global, const std::vector<double>& rest_length,
+             const std::vector<double>& stiffness, double compression_ratio, int threads) {
+    // only the elements the family touches are packed, in their order: a
+    // small family (the MTJ, the tendon-epimysium links) of a large model
+    // does not pay for packing the whole model every step
+    std::vector<Index> local(elements, static_cast<Index>(-1));
+    for (Index e : first_global) local[e] = 0;
+    for (Index e : second_global) local[e] = 0;
+    global_.clear();
+    for (std::size_t e = 0; e < elements; ++e)
+      if (local[e] == 0) {
+        local[e] = static_cast<Index>(global_.size());
+        global_.push_back(static_cast<Index>(e));
+      }
+    std::vector<Index> first(first_global.size()), second(second_global.size());
+    for (std::size_t b = 0; b < first.size(); ++b) {
+      first[b] = local[first_global[b]];
+      second[b] = local[second_global[b]];
+    }
+    n_ = global_.size();
     tasks_ = static_cast<std::size_t>(std::max(1, threads));
     ratio_ = compression_ratio;
     range_begin_.resize(tasks_ + 1);
@@ -286,8 +305,10 @@ class PackedSprings {
   void pack(std::size_t t, const double* px, const double* py, const double* pz) {
     Vec4* __restrict p = pos_.data();
     Vec4* __restrict f = force_.data();
+    const Index* __restrict g = global_.data();
     for (std::size_t e = range_begin_[t]; e < range_begin_[t + 1]; ++e) {
-      p[e] = Vec4{px[e], py[e], pz[e], 0.0};
+      const Index i = g[e];
+      p[e] = Vec4{px[i], py[i], pz[i], 0.0};
       f[e] = Vec4{0.0, 0.0, 0.0, 0.0};
     }
   }
@@ -307,10 +328,12 @@ class PackedSprings {
       detail::spring_groups_scalar<true>(both_[t].data(), both_[t].size(), ratio_, p, f);
       detail::spring_groups_scalar<false>(one_[t].data(), one_[t].size(), ratio_, p, f);
     }
+    const Index* g = global_.data();
     for (std::size_t e = range_begin_[t]; e < range_begin_[t + 1]; ++e) {
-      fx[e] += f[e].x;
-      fy[e] += f[e].y;
-      fz[e] += f[e].z;
+      const Index i = g[e];
+      fx[i] += f[e].x;
+      fy[i] += f[e].y;
+      fz[i] += f[e].z;
     }
   }
 
@@ -327,6 +350,7 @@ class PackedSprings {
   std::vector<std::size_t> range_begin_;
   std::vector<std::vector<SpringGroup>> both_, one_;
   std::vector<Vec4> pos_, force_;  // n elements, then 2 dummy slots per task
+  std::vector<Index> global_;      // packed slot -> element of the model
 };
 
 }  // namespace myodem
