@@ -375,12 +375,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
       bool converged = false;
       for (long long it = 0; it < step.max_iterations; ++it) {
         context_.dt = dt;
-        for (Plugin* p : lists.begin) p->begin_step(context_);
-        clear_forces(s, context_.threads);
-        contacts_.update(model_);
-        for (Plugin* p : lists.pre) p->pre_force(context_);
-        for (Plugin* p : lists.force) p->force(context_);
-        for (Plugin* p : lists.post) p->post_force(context_);
+        evaluate_forces(lists);
         // residual and power over the free elements
         double residual2 = 0.0, power = 0.0, v2 = 0.0, f2 = 0.0;
         for (std::size_t i = 0; i < s.size(); ++i) {
@@ -478,7 +473,8 @@ void Simulation::evaluate_forces(const PhaseLists& lists) {
 void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepRecord& rec) {
   // Newton-Raphson at each load level on the free elements' equilibrium
   // f(x) = 0, with the tangent stiffness K = -df/dx the force plugins add
-  // (add_tangent) and a backtracking line search on |f|^2. The first
+  // (add_tangent), or its positive part where it is indefinite, and a line
+  // search on the energy along the step (from forces only). The first
   // iteration of a level also applies the constraints' moves (prescribed
   // displacements) with the free elements moved by the linear predictor
   // K_ff du_f = f_f - K_fp du_p, so a level can be a large step.
