@@ -13,10 +13,15 @@ paper's 400, the table also gives the force per fiber relative to Fmax
 (F / (fibers x 0.3 N)), the quantity that compares across resolutions; the
 paper's values are converted the same way (400 x 0.3 N = 120 N).
 
---resolution paper runs the 400-fiber models (1e5 elements, 1e6 springs, a
-time step of about 1e-7 s): with the dynamic solver one point is about 1e8
-steps, far too long for one machine; it is here for when the quasi-static
-solvers make it practical (see the performance issue).
+Both resolutions use the same fast protocol: masses scaled to a 3 us time
+step (validated against physical masses on the coarse pennate MTC,
+tests/scenarios/test_quasi_static.cc), a 100 ms activation ramp and settles
+(100 ms coarse, 300 ms at the paper's resolution, whose fibers have twice
+the springs and settle slower), and an equilibrium guard: a run whose free
+elements still feel more than 10 mN fails instead of giving a number.
+--resolution paper runs the 400-fiber models (the parallelepipeds: 1.1e5
+elements, 1.3e6 springs, about 25 minutes each on one core; the pennate
+MTCs: 3.6e4 elements, a few minutes each).
 """
 import argparse
 import concurrent.futures
@@ -30,14 +35,12 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FMAX = 0.3  # N per fiber
 
-# architecture, scenario, paper value (N), coarse overrides, paper overrides
-# coarse protocol: 100 ms ramp, 100 ms settles, masses scaled to a 3 us step
-# (validated against physical masses on the coarse pennate MTC,
-# tests/scenarios/test_quasi_static.cc), and a run that has not reached
-# equilibrium (a free element feeling more than 10 mN) fails instead of
-# giving a number
+# the fast protocol (see the docstring), and its longer settle at the
+# paper's resolution
 COARSE_TIMING = {"stretch_duration": "0.01", "settle": "0.1", "ramp_duration": "0.1",
                  "mass_scaling": "3e-6", "max_residual_force": "1e-2"}
+PAPER_TIMING = dict(COARSE_TIMING, settle="0.3")
+# architecture, scenario, paper value (N), coarse overrides, paper fibers
 ARCHITECTURES = [
     ("1 fiber + tendons", "single_fiber_isometric.xml", 0.3, {"fiber_springs": None}, 1),
     ("parallelepiped, aligned", "mtc_parallelepiped_aligned.xml", 104.1, {"fibers": "16"}, 400),
@@ -82,13 +85,13 @@ def main():
 
     jobs = []
     for name, scenario, paper, coarse, paper_fibers in ARCHITECTURES:
-        overrides = dict(COARSE_TIMING) if args.resolution == "coarse" else {}
+        overrides = dict(COARSE_TIMING) if args.resolution == "coarse" else dict(PAPER_TIMING)
         if args.resolution == "coarse":
             overrides.update(coarse)
         fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
         jobs.append((name, scenario, paper, overrides, fibers))
     for angle in [a for a in args.angles.split(",") if a]:
-        overrides = dict(COARSE_TIMING, **PENNATE_COARSE) if args.resolution == "coarse" else {}
+        overrides = dict(COARSE_TIMING, **PENNATE_COARSE) if args.resolution == "coarse" else dict(PAPER_TIMING)
         overrides["angle"] = angle
         fibers = int(overrides.get("fibers", 400))
         jobs.append((f"pennate, {angle} deg", "pennate_mtc.xml", None, overrides, fibers))
