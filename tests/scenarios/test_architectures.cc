@@ -1,9 +1,13 @@
 // The MTC architectures of Figure 4 at a coarse resolution: each scenario
-// builds, activates at 0% strain (alpha = 1) quasi-statically, and gives a
-// maximal isometric force between 0 and the ideal bound fibers x Fmax; the
-// aligned parallelepiped is stronger than the angled one (cos of the angle
-// at least). The paper's orderings and values are not reached yet (see
-// xml_scenarios/README.md): those are not asserted here.
+// builds, activates at 0% strain (alpha = 1) to equilibrium (the protocol
+// of scripts/max_isometric_force.py: masses scaled to 3 us, 100 ms ramp and
+// settles, net forces below 10 mN at the end), and gives a maximal
+// isometric force between a measured fraction of the ideal bound fibers x
+// Fmax and the bound; the aligned parallelepiped is stronger than the
+// angled one, and the pennate MTC's force falls from 20 to 30 to 40
+// degrees. The orderings that do not hold yet (cylinder < angled
+// parallelepiped; 10 > 20 degrees) and the paper's values are not
+// asserted (xml_scenarios/README.md).
 #include <gtest/gtest.h>
 
 #include "test_support.h"
@@ -19,9 +23,10 @@ double max_isometric(const std::string& scenario, std::map<std::string, std::str
                      double at_least, const test::TempDir& dir) {
   overrides["strain"] = "0";
   overrides["stretch_duration"] = "0.01";
-  overrides["settle"] = "0.02";
+  overrides["settle"] = "0.1";
   overrides["ramp_duration"] = "0.1";
-  overrides["max_quasi_static"] = "1e-3";
+  overrides["mass_scaling"] = "3e-6";
+  overrides["max_residual_force"] = "1e-2";
   auto run = test::run_experiment(test::scenario(scenario), overrides, dir / scenario);
   EXPECT_EQ(run.record().status, "completed") << scenario << ": " << run.record().message;
   const double force = run.final("activate", "hold.reaction");
@@ -44,11 +49,20 @@ TEST(Architectures, CylinderBuildsAndActivates) {
   max_isometric("mtc_cylinder_angled.xml", {{"fibers", "32"}}, 32, 0.85, dir);
 }
 
-TEST(Architectures, PennateMtcBuildsAndActivates) {
-  test::TempDir dir{"pennate"};
-  max_isometric("pennate_mtc.xml",
-                {{"fibers", "24"}, {"element_radius", "1e-3"}, {"aponeurosis_layers", "1"}, {"finger_length", "1"}},
-                24, 0.65, dir);
+TEST(Architectures, PennateForceFallsFrom20To40Degrees) {
+  const std::map<std::string, std::string> coarse = {
+      {"fibers", "24"}, {"element_radius", "1e-3"}, {"aponeurosis_layers", "1"}, {"finger_length", "1"}};
+  // measured fractions of the bound: 0.755, 0.613, 0.107
+  const std::map<std::string, double> at_least = {{"20", 0.65}, {"30", 0.5}, {"40", 0.08}};
+  std::map<std::string, double> force;
+  for (const auto& [angle, fraction] : at_least) {
+    test::TempDir dir{"pennate" + angle};
+    auto overrides = coarse;
+    overrides["angle"] = angle;
+    force[angle] = max_isometric("pennate_mtc.xml", overrides, 24, fraction, dir);
+  }
+  EXPECT_GT(force["20"], force["30"]);
+  EXPECT_GT(force["30"], force["40"]);
 }
 
 }  // namespace
