@@ -444,16 +444,27 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
             << " iterations; raise max_iterations or force_tolerance (" << step.force_tolerance << " N)";
         throw RunFailure(msg.str());
       }
-      // the level is in equilibrium: no motion left
-      for (std::size_t i = 0; i < s.size(); ++i) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
-      for (Plugin* p : lists.end) p->end_of_step(context_);
-      progress_.level_done(static_cast<std::uint64_t>(level), context_.time);
+      end_level(lists, level);
     }
   } catch (...) {
     restore();
     throw;
   }
   restore();
+  end_static_step(step, t_start, iterations, rec);
+}
+
+void Simulation::end_level(const PhaseLists& lists, int level) {
+  // the level is in equilibrium: no motion left; the sensors sample it
+  State& s = model_.state();
+  std::fill(s.vx.begin(), s.vx.end(), 0.0);
+  std::fill(s.vy.begin(), s.vy.end(), 0.0);
+  std::fill(s.vz.begin(), s.vz.end(), 0.0);
+  for (Plugin* p : lists.end) p->end_of_step(context_);
+  progress_.level_done(static_cast<std::uint64_t>(level), context_.time);
+}
+
+void Simulation::end_static_step(const StepSpec& step, double t_start, std::uint64_t iterations, StepRecord& rec) {
   progress_.end(static_cast<std::uint64_t>(step.load_levels), context_.time);
   context_.time = t_start + step.duration;
   rec.steps = iterations;
@@ -613,6 +624,15 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
         x0 = s.px;
         y0 = s.py;
         z0 = s.pz;
+        // -f . du over the free elements, at the current forces
+        auto energy_slope = [&] {
+          double g = 0.0;
+          for (std::size_t k = 0; k < free_elements.size(); ++k) {
+            const Index i = free_elements[k];
+            g -= s.fx[i] * du[3 * k] + s.fy[i] * du[3 * k + 1] + s.fz[i] * du[3 * k + 2];
+          }
+          return g;
+        };
         auto slope_at = [&](double a) {
           for (std::size_t k = 0; k < free_elements.size(); ++k) {
             const Index i = free_elements[k];
@@ -629,26 +649,17 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
           ++evaluations;
           residual(largest, sum2);
           placed = read_moves();
-          double g = 0.0;
-          for (std::size_t k = 0; k < free_elements.size(); ++k) {
-            const Index i = free_elements[k];
-            g -= s.fx[i] * du[3 * k] + s.fy[i] * du[3 * k + 1] + s.fz[i] * du[3 * k + 2];
-          }
-          return g;
+          return energy_slope();
         };
         const bool moving_constraints = !placed;
-        double g0 = 0.0;
-        for (std::size_t k = 0; k < free_elements.size(); ++k) {
-          const Index i = free_elements[k];
-          g0 -= s.fx[i] * du[3 * k] + s.fy[i] * du[3 * k + 1] + s.fz[i] * du[3 * k + 2];
-        }
+        const double g0 = energy_slope();
         double alpha = 1.0;
         double g1 = slope_at(1.0);
         if (!moving_constraints) {
           if (!(g0 < 0.0)) {
             // not a descent direction (the tangent is not positive along
-            // du: compressed springs, the descending limb): walk back
-            // along it if the energy falls that way, else take the step
+            // du): the step is taken as it is and counted; repeated, the
+            // run fails below
             ++stalled;
           } else if (std::isfinite(g1) && g1 > 0.5 * std::fabs(g0)) {
             // overshoot: the minimum lies in (0, 1)
@@ -688,20 +699,14 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
         ++iterations;
         ++context_.step;
       }
-      // the level is in equilibrium: no motion left
-      for (std::size_t i = 0; i < n; ++i) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
-      for (Plugin* p : lists.end) p->end_of_step(context_);
-      progress_.level_done(static_cast<std::uint64_t>(level), context_.time);
+      end_level(lists, level);
     }
   } catch (...) {
     restore();
     throw;
   }
   restore();
-  progress_.end(static_cast<std::uint64_t>(step.load_levels), context_.time);
-  context_.time = t_start + step.duration;
-  rec.steps = iterations;
-  record_.total_steps += iterations;
+  end_static_step(step, t_start, iterations, rec);
 }
 
 const RunRecord& Simulation::run() {

@@ -115,6 +115,10 @@ class Simulation {
   void run_newton(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   // one force evaluation as in a time step, without the integration
   void evaluate_forces(const PhaseLists& lists);
+  // after a converged load level (relax, newton): velocities zeroed, sensors, progress
+  void end_level(const PhaseLists& lists, int level);
+  // after the last level: the step's time, step and iteration counts
+  void end_static_step(const StepSpec& step, double t_start, std::uint64_t iterations, StepRecord& rec);
   std::vector<double> stiffness_per_element(const StepSpec& step) const;
   void apply_mass_scaling(const StepSpec& step);
   void check_state(const StepSpec& step);

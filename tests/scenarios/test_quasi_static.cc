@@ -110,24 +110,16 @@ std::map<std::string, std::string> coarse_pennate(std::map<std::string, std::str
 const std::map<std::string, std::string> kPennateReference = {
     {"stretch_duration", "0.05"}, {"settle", "0.1"}, {"ramp_duration", "0.1"}};
 
-Forces pennate_reference_at(double strain) {
-  static std::map<double, Forces> cache;
-  static test::TempDir dir{"qspref"};
-  auto it = cache.find(strain);
-  if (it != cache.end()) return it->second;
-  return cache[strain] = run_point(dir, "ref", strain, coarse_pennate(kPennateReference), "pennate_mtc.xml");
-}
-
 class QuasiStaticPennate : public ::testing::TestWithParam<double> {
  protected:
   test::TempDir dir{"qsp"};
 };
 
-// one test per strain (ctest runs each test in its own process, so the
-// reference is computed once per strain this way)
+// one test per strain, the reference and both fast protocols in it (ctest
+// runs each test in its own process: the reference is computed once)
 TEST_P(QuasiStaticPennate, MassScalingAndTimeScaledRampsMatchTheDynamicRun) {
   const double strain = GetParam();
-  const Forces reference = pennate_reference_at(strain);
+  const Forces reference = run_point(dir, "ref", strain, coarse_pennate(kPennateReference), "pennate_mtc.xml");
   auto scaled = kPennateReference;
   scaled["mass_scaling"] = "3e-6";  // 7 times the physical stable step
   scaled["max_residual_force"] = "1e-2";
