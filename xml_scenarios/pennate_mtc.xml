@@ -29,7 +29,7 @@
   <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a run whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
   <Param name="max_residual_force" value="0" unit="N" doc="fail a run whose largest net force on a free element exceeds this at a step's end (0: no check)"/>
-  <Param name="solver" value="dynamic" doc="dynamic (explicit time integration), relax (FIRE) or newton (Newton-Raphson at each load level)"/>
+  <Param name="solver" value="dynamic" doc="dynamic (explicit time integration), relax (dynamic relaxation) or newton (Newton-Raphson at each load level)"/>
   <Param name="load_levels" value="10" unit="1" doc="relax, newton: load levels per step"/>
   <Param name="force_tolerance" value="1e-6" unit="N" doc="relax, newton: equilibrium when max |f| on a free element is below this"/>
   <Param name="max_newton_iterations" value="100" unit="1" doc="newton: iterations allowed per load level"/>

@@ -18,7 +18,7 @@
   <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
   <Param name="fiber_springs" value="8" unit="1" doc="fiber springs in series"/>
   <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
-  <Param name="solver" value="dynamic" doc="dynamic (explicit time integration) or relax (FIRE to equilibrium per load level)"/>
+  <Param name="solver" value="dynamic" doc="dynamic (explicit time integration) or relax (dynamic relaxation to equilibrium per load level)"/>
   <Param name="load_levels" value="10" unit="1" doc="relax: load levels per step"/>
   <Param name="force_tolerance" value="1e-10" unit="N" doc="relax: residual force tolerance"/>
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a point whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>

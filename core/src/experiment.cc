@@ -79,10 +79,10 @@ const std::vector<HostElement>& host_elements() {
                   string_param("time_step", "", "overrides the Experiment's time_step"),
                   string_param("safety_factor", "", "overrides the Experiment's safety_factor"),
                   string_param("damping", "", "overrides the Experiment's damping (1/s)"),
-                  choice_param("solver", "dynamic", {"dynamic", "relax", "newton"}, "dynamic: explicit time integration; relax: FIRE to static equilibrium at each load level; newton: Newton-Raphson with the plugins' tangent stiffness at each load level"),
+                  choice_param("solver", "dynamic", {"dynamic", "relax", "newton"}, "dynamic: explicit time integration; relax: dynamic relaxation (adaptive damping) to static equilibrium at each load level; newton: Newton-Raphson with the plugins' tangent stiffness at each load level"),
                   int_param("load_levels", "10", "relax, newton: levels of the controls (hold, ramp) over the duration"),
                   real_param("force_tolerance", "1e-6", "N", "relax, newton: converged when max |f| on free elements is below this"),
-                  int_param("max_iterations", "1000000", "relax: FIRE iterations allowed per level"),
+                  int_param("max_iterations", "1000000", "relax: dynamic relaxation iterations allowed per level"),
                   int_param("max_newton_iterations", "100", "newton: Newton iterations allowed per level"),
                   real_param("max_quasi_static", "0", "1", "fail the run if kinetic/elastic energy exceeds this at the step's end (0: no check)"),
                   real_param("max_residual_force", "0", "N", "fail the run if the largest net force on a free element exceeds this at the step's end (0: no check)")}});

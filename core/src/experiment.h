@@ -38,9 +38,10 @@ struct StepSpec {
   double time_step = 0.0;      // s, when !auto_time_step
   double safety_factor = 0.5;  // auto time step = safety * 2/omega_max
   double damping = 0.0;        // global viscous damping (1/s)
-  // solver: "dynamic" (explicit time integration) or "relax" (FIRE: each of
-  // load_levels levels of the time-dependent controls is iterated to static
-  // equilibrium, max |f| on free elements < force_tolerance)
+  // solver: "dynamic" (explicit time integration), "relax" (dynamic
+  // relaxation) or "newton": each of load_levels levels of the
+  // time-dependent controls is iterated to static equilibrium, max |f| on
+  // free elements < force_tolerance
   std::string solver = "dynamic";
   int load_levels = 10;
   double force_tolerance = 1e-6;      // N

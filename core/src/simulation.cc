@@ -334,114 +334,113 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
 }
 
 void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, StepRecord& rec) {
-  // FIRE (Bitzek et al. 2006) at each load level, with fictitious masses
-  // proportional to each element's stiffness (a diagonal preconditioner:
-  // every element then has the same stable step) and no damping
+  // Dynamic relaxation with adaptive damping (Underwood 1983; Papadrakakis
+  // 1981) at each load level. Fictitious masses from the Gershgorin row sums
+  // of the current tangent stiffness (every element then has the same
+  // highest frequency, at most sqrt(1/kMassFactor) per unit fictitious time),
+  // refreshed every kMassRefresh iterations (contacts come and go, tension
+  // stiffens the chains); the damping is kept critical for the slowest mode
+  // left, c = 2 sqrt(dx.(f_prev - f) / dx.M dx) (the Rayleigh quotient of
+  // the last increment).
   State& s = model_.state();
-  const std::vector<double> k = stiffness_per_element(step);
+  const std::size_t n = s.size();
   const std::vector<double> physical_mass = s.mass, physical_inv_mass = s.inv_mass;
-  const double dt0 = 1.0;  // fictitious time unit: m_i = 2 k_i dt0^2
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (k[i] > 0) {
-      s.mass[i] = 2.0 * k[i] * dt0 * dt0;
+  constexpr double kMassFactor = 0.6;  // m_i = 0.6 row_sum_i: omega_max^2 <= 1/0.6, stable below dt = 1.55
+  constexpr double kStep = 1.0;        // fictitious time step
+  constexpr double kMaxDamping = 1.8;  // c dt < 2 keeps the update a contraction
+  constexpr long long kMassRefresh = 100;
+  std::vector<char> free(n, 1);
+  for (Index i : lists.prescribed) free[i] = 0;
+  std::vector<Index> free_elements;
+  for (std::size_t i = 0; i < n; ++i)
+    if (free[i]) free_elements.push_back(static_cast<Index>(i));
+
+  RowSumStiffness bound;
+  std::vector<double> k_fallback(n);
+  auto refresh_masses = [&] {
+    bound.begin(n);
+    std::fill(k_fallback.begin(), k_fallback.end(), 0.0);
+    for (std::size_t p : step.active) {
+      Plugin* plugin = experiment_.instances[p]->plugin.get();
+      if (!plugin->add_tangent(context_, bound)) plugin->add_stiffness(model_, k_fallback);
+    }
+    auto& row = bound.row_sum();
+    double largest = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      row[i] += 2.0 * k_fallback[i];
+      largest = std::max(largest, row[i]);
+    }
+    // an element nothing holds feels no force either: make it heavy
+    for (std::size_t i = 0; i < n; ++i) {
+      const double m = kMassFactor * kStep * kStep * (row[i] > 0 ? row[i] : largest);
+      s.mass[i] = m > 0 ? m : physical_mass[i];
       s.inv_mass[i] = 1.0 / s.mass[i];
     }
-  }
-  // FIRE constants (Bitzek et al.)
-  const int n_min = 5;
-  const double f_inc = 1.1, f_dec = 0.5, alpha_start = 0.1, f_alpha = 0.99;
-  // omega_max^2 <= max 2 k_i / m_i = 1/dt0^2: stable below 2 dt0
-  const double dt_max = 1.0 * dt0, dt_start = 0.1 * dt0;
-  std::vector<char> free(s.size(), 1);
-  for (Index i : lists.prescribed) free[i] = 0;
+  };
 
   const double t_start = context_.time;
   context_.relaxing = true;
+  context_.dt = kStep;
   rec.time_step = 0;
   rec.auto_time_step = false;
   std::uint64_t iterations = 0;
+  static const bool trace = std::getenv("MYODEM_RELAX_TRACE") != nullptr;
   progress_.begin_levels(step.label, "relax", static_cast<std::uint64_t>(step.load_levels), t_start, step.duration);
   auto restore = [&] {
     s.mass = physical_mass;
     s.inv_mass = physical_inv_mass;
     context_.relaxing = false;
   };
+  std::vector<double> pfx(n), pfy(n), pfz(n);
   try {
     for (int level = 1; level <= step.load_levels; ++level) {
       context_.time = t_start + step.duration * level / step.load_levels;
-      double dt = dt_start, alpha = alpha_start;
-      int positive = 0;
-      double previous_v2 = 0.0;
+      double damping = 0.0;
       bool converged = false;
+      double largest = 0.0;
       for (long long it = 0; it < step.max_iterations; ++it) {
-        context_.dt = dt;
         evaluate_forces(lists);
-        // residual and power over the free elements
-        double residual2 = 0.0, power = 0.0, v2 = 0.0, f2 = 0.0;
-        for (std::size_t i = 0; i < s.size(); ++i) {
-          if (!free[i]) continue;
-          const double fi2 = s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i];
-          residual2 = std::max(residual2, fi2);
-          f2 += fi2;
-          v2 += s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i];
-          power += s.fx[i] * s.vx[i] + s.fy[i] * s.vy[i] + s.fz[i] * s.fz[i];
+        if (it % kMassRefresh == 0) refresh_masses();
+        double largest2 = 0.0, num = 0.0, den = 0.0;
+        for (Index i : free_elements) {
+          largest2 = std::max(largest2, s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i]);
+          if (it > 0) {
+            // the last increment dx = v dt and the force change it caused
+            const double dx = s.vx[i] * kStep, dy = s.vy[i] * kStep, dz = s.vz[i] * kStep;
+            num += dx * (pfx[i] - s.fx[i]) + dy * (pfy[i] - s.fy[i]) + dz * (pfz[i] - s.fz[i]);
+            den += s.mass[i] * (dx * dx + dy * dy + dz * dz);
+          }
+          pfx[i] = s.fx[i];
+          pfy[i] = s.fy[i];
+          pfz[i] = s.fz[i];
         }
+        largest = std::sqrt(largest2);
+        if (!std::isfinite(largest)) throw RunFailure("relaxation diverged (NaN force) in step '" + step.label + "'");
         // the prescribed elements must also have reached their place: their
         // velocity (set by the constraint) is then zero
         bool placed = true;
         for (Index i : lists.prescribed) {
-          const double jump = dt * std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+          const double jump = kStep * std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
           if (jump > 1e-9 * s.radius[i]) placed = false;
         }
-        if (std::sqrt(residual2) < step.force_tolerance && placed && it > 0) {
+        if (largest < step.force_tolerance && placed && it > 0) {
           converged = true;
           break;
         }
-        if (!std::isfinite(residual2)) throw RunFailure("relaxation diverged (NaN force) in step '" + step.label + "'");
-        // FIRE: steer the velocity towards the force when the motion goes
-        // downhill (power > 0), stop it otherwise; then one step of motion
-        // with the dt the constraints saw; the new dt applies from the next
-        // kinetic damping on top of FIRE: a kinetic energy that falls means
-        // the motion has passed an energy minimum along its path; stop it
-        // there too (with the stiffness-proportional masses every element
-        // has the same frequency, and FIRE alone can circle forever with
-        // power > 0)
-        const bool downhill = power > 0;
-        const bool past_peak = v2 < previous_v2;
-        previous_v2 = v2;
-        if (downhill && !past_peak) {
-          const double mix = f2 > 0 ? alpha * std::sqrt(v2 / f2) : 0.0;
-          for (std::size_t i = 0; i < s.size(); ++i) {
-            if (!free[i]) continue;
-            s.vx[i] = (1 - alpha) * s.vx[i] + mix * s.fx[i];
-            s.vy[i] = (1 - alpha) * s.vy[i] + mix * s.fy[i];
-            s.vz[i] = (1 - alpha) * s.vz[i] + mix * s.fz[i];
-          }
-        } else {
-          for (std::size_t i = 0; i < s.size(); ++i)
-            if (free[i]) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
-        }
-        integrate_symplectic_euler(s, dt, 0.0, lists.prescribed, context_.threads);
-        if (past_peak && downhill) {
-          // kinetic damping only: the step size stays
-        } else if (downhill) {
-          if (++positive > n_min) {
-            dt = std::min(dt * f_inc, dt_max);
-            alpha *= f_alpha;
-          }
-        } else {
-          positive = 0;
-          dt *= f_dec;
-          alpha = alpha_start;
-        }
+        // a negative quotient (the path crosses a region of negative
+        // curvature): keep the last damping
+        if (den > 0 && num > 0) damping = std::min(2.0 * std::sqrt(num / den) / kStep, kMaxDamping / kStep);
+        if (trace && it % 5000 == 0)
+          std::fprintf(stderr, "relax level %d it %lld max|f| %.3e damping %.3e\n", level, it, largest, damping);
+        integrate_symplectic_euler(s, kStep, damping, lists.prescribed, context_.threads);
         ++iterations;
         ++context_.step;
       }
       if (!converged) {
         std::ostringstream msg;
         msg << "relaxation did not converge in step '" << step.label << "' at load level " << level << "/"
-            << step.load_levels << " after " << step.max_iterations
-            << " iterations; raise max_iterations or force_tolerance (" << step.force_tolerance << " N)";
+            << step.load_levels << " after " << step.max_iterations << " iterations: max |f| on a free element is "
+            << largest << " N; raise max_iterations or force_tolerance (" << step.force_tolerance << " N)";
         throw RunFailure(msg.str());
       }
       end_level(lists, level);

@@ -41,7 +41,7 @@ struct StepRecord {
   bool auto_time_step = false;
   double wall_seconds = 0;
   std::string solver;                        // dynamic | relax (time steps)
-  std::uint64_t iterations = 0;              // relax: FIRE iterations; newton: Newton iterations
+  std::uint64_t iterations = 0;              // relax: relaxation iterations; newton: Newton iterations
   std::uint64_t force_evaluations = 0;       // newton: force evaluations (line search included)
   std::uint64_t factorizations = 0;          // newton: sparse LDL^T factorisations
   double solver_seconds = 0;                 // newton: assembly and linear solves (wall)

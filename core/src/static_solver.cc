@@ -87,6 +87,31 @@ void TangentAssembler::add_central_pair(Index i, Index j, double slope, double f
   if (b >= 0 && a < 0) add_coupling(b, i, k, -1.0, false);
 }
 
+namespace {
+// max over the rows of sum_c |k_rc|
+double largest_row_sum(const double k[9]) {
+  double best = 0.0;
+  for (int r = 0; r < 3; ++r)
+    best = std::max(best, std::abs(k[3 * r]) + std::abs(k[3 * r + 1]) + std::abs(k[3 * r + 2]));
+  return best;
+}
+}  // namespace
+
+void RowSumStiffness::add_central_pair(Index i, Index j, double slope, double force, double length, double ux,
+                                       double uy, double uz) {
+  const double lateral = force / length, axial = slope - lateral;
+  const double u[3] = {ux, uy, uz};
+  double k[9];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) k[3 * r + c] = axial * u[r] * u[c] + (r == c ? lateral : 0.0);
+  // the block sits on the diagonal and, with the opposite sign, off it
+  const double bound = 2.0 * largest_row_sum(k);
+  row_sum_[i] += bound;
+  row_sum_[j] += bound;
+}
+
+void RowSumStiffness::add_block(Index i, Index, const double k[9]) { row_sum_[i] += largest_row_sum(k); }
+
 void TangentAssembler::add_block(Index i, Index j, const double k[9]) {
   const std::int32_t a = slot_[i], b = slot_[j];
   if (a < 0) return;  // a prescribed row: not solved for

@@ -51,6 +51,24 @@ class TangentAssembler final : public TangentStiffness {
   bool positive_part_ = false;
 };
 
+// Gershgorin row sums of the tangent stiffness, per element: row_sum()[i] =
+// max over the element's 3 rows of sum_j |K_rj| (N/m), an upper bound of
+// what element i can feel. The fictitious masses of solver="relax".
+class RowSumStiffness final : public TangentStiffness {
+ public:
+  void begin(std::size_t elements) { row_sum_.assign(elements, 0.0); }
+  void add_central_pair(Index i, Index j, double slope, double force, double length, double ux, double uy,
+                        double uz) override;
+  void add_block(Index i, Index j, const double k[9]) override;
+  // a spring of stiffness k from add_stiffness (a plugin without tangent):
+  // k on the diagonal, k off it
+  void add_spring_bound(Index i, double k) { row_sum_[i] += 2.0 * k; }
+  std::vector<double>& row_sum() { return row_sum_; }
+
+ private:
+  std::vector<double> row_sum_;
+};
+
 // Solves K du = rhs for the free degrees of freedom. Keeps the symbolic
 // analysis while the sparsity pattern stays the same (the bonds do; contacts
 // may add pairs).

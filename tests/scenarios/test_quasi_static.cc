@@ -1,11 +1,12 @@
 // The quasi-static options against the plain dynamic run (performance
 // issue, part 2): mass scaling, time-scaled ramps guarded by the
-// quasi-static indicator, and the static solvers (FIRE relaxation, Newton).
-// F_passive and F_global at global strains -10%, 0 and +10% must agree with
-// the dynamic reference within 1% (plus 1e-9 N, for the forces that are
-// zero: F_passive at 0%), for the single fiber and for a coarse pennate MTC
-// (24 fibers, 1,028 elements; the static solvers do not converge on it, see
-// README.md, so only mass scaling and time-scaled ramps are checked there).
+// quasi-static indicator, and the static solvers (dynamic relaxation,
+// Newton). F_passive and F_global at global strains -10%, 0 and +10% must
+// agree with the dynamic reference within 1% (plus 1e-9 N, for the forces
+// that are zero: F_passive at 0%), for the single fiber and for a coarse
+// pennate MTC (24 fibers, 1,028 elements; Newton does not converge on it,
+// see README.md, so mass scaling, time-scaled ramps and dynamic relaxation
+// are checked there).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -115,9 +116,9 @@ class QuasiStaticPennate : public ::testing::TestWithParam<double> {
   test::TempDir dir{"qsp"};
 };
 
-// one test per strain, the reference and both fast protocols in it (ctest
-// runs each test in its own process: the reference is computed once)
-TEST_P(QuasiStaticPennate, MassScalingAndTimeScaledRampsMatchTheDynamicRun) {
+// one test per strain, the reference and the three fast protocols in it
+// (ctest runs each test in its own process: the reference is computed once)
+TEST_P(QuasiStaticPennate, MassScalingTimeScaledRampsAndRelaxationMatchTheDynamicRun) {
   const double strain = GetParam();
   const Forces reference = run_point(dir, "ref", strain, coarse_pennate(kPennateReference), "pennate_mtc.xml");
   auto scaled = kPennateReference;
@@ -131,6 +132,14 @@ TEST_P(QuasiStaticPennate, MassScalingAndTimeScaledRampsMatchTheDynamicRun) {
   const std::map<std::string, std::string> fast = {{"stretch_duration", "0.02"}, {"settle", "0.05"},
                                                    {"ramp_duration", "0.05"}, {"max_residual_force", "1e-2"}};
   expect_close(reference, run_point(dir, "fast", strain, coarse_pennate(fast), "pennate_mtc.xml"), "time-scaled",
+               kPennateFloor);
+  // dynamic relaxation, 4 load levels a step, each to net forces below
+  // 0.1 mN (1.4e-5 of the force scale)
+  auto relax = kPennateReference;
+  relax["solver"] = "relax";
+  relax["load_levels"] = "4";
+  relax["force_tolerance"] = "1e-4";
+  expect_close(reference, run_point(dir, "relax", strain, coarse_pennate(relax), "pennate_mtc.xml"), "relaxation",
                kPennateFloor);
 }
 
