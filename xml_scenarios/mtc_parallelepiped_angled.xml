@@ -27,6 +27,10 @@
   <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a run whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
   <Param name="max_residual_force" value="0" unit="N" doc="fail a run whose largest net force on a free element exceeds this at a step's end (0: no check)"/>
+  <Param name="solver" value="dynamic" doc="dynamic (explicit time integration), relax (dynamic relaxation) or newton (Newton-Raphson at each load level)"/>
+  <Param name="load_levels" value="10" unit="1" doc="relax, newton: load levels per step"/>
+  <Param name="force_tolerance" value="1e-6" unit="N" doc="relax, newton: equilibrium when max |f| on a free element is below this"/>
+  <Param name="max_iterations" value="1000000" unit="1" doc="relax: iterations allowed per load level"/>
 
   <Step label="build">
     <BuildEquivalentMTC shape="parallelepiped" fiber_angle="${angle}" fibers="${fibers}" element_radius="${element_radius}"/>
@@ -48,8 +52,10 @@
   <VtkWriter folder="vtk" every="${vtk_every}"/>
   <ModelPicture file="model.png" hide="epimysium" title="${title}"/>
 
-  <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
-  <Step label="activate" duration="${ramp_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
+  <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"
+        solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_iterations="${max_iterations}"/>
+  <Step label="activate" duration="${ramp_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"
+        solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_iterations="${max_iterations}"/>
 
   <SweepTable>
     <Column name="F_passive" unit="N" quantity="hold.reaction" step="stretch"/>
