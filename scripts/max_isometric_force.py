@@ -73,7 +73,16 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "runs", "max_isometric_force"))
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--force", action="store_true", help="replace --out if it exists")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="an extra parameter for every run, after the protocol's (repeatable), "
+                         "e.g. --set solver=relax --set load_levels=4")
     args = ap.parse_args()
+    extra = {}
+    for item in args.set:
+        name, eq, value = item.partition("=")
+        if not eq or not name:
+            sys.exit(f"--set {item}: expected NAME=VALUE")
+        extra[name] = value
     myodem = os.path.join(args.build, "bin", "myodem")
     if not os.path.exists(myodem):
         sys.exit(f"{myodem}: not built (run scripts/build.sh)")
@@ -89,11 +98,13 @@ def main():
         if args.resolution == "coarse":
             overrides.update(coarse)
         fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
+        overrides.update(extra)
         jobs.append((name, scenario, paper, overrides, fibers))
     for angle in [a for a in args.angles.split(",") if a]:
         overrides = dict(COARSE_TIMING, **PENNATE_COARSE) if args.resolution == "coarse" else dict(PAPER_TIMING)
         overrides["angle"] = angle
         fibers = int(overrides.get("fibers", 400))
+        overrides.update(extra)
         jobs.append((f"pennate, {angle} deg", "pennate_mtc.xml", None, overrides, fibers))
 
     print(f"maximal isometric force, {args.resolution} resolution, {len(jobs)} runs, {args.jobs} at a time")
