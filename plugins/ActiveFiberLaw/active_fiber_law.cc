@@ -27,9 +27,27 @@ struct ActiveFiberConfig {
   std::string alpha_quantity;   // when not constant
 };
 
-// what the published quantity reads; outlives the plugin if need be
+// the springs and what the published quantities read; outlives the plugin
+// if need be
 struct ActiveForceRecord {
   double mean_force = 0.0;  // N, over the springs, at the last force()
+  std::vector<Index> first, second;
+  std::vector<double> rest_length;          // m
+  std::vector<double> critical_elongation;  // lc, m
+  const myodem::State* state = nullptr;
+
+  // fraction of the springs with dl > ratio * lc now
+  double fraction_beyond(double ratio) const {
+    if (first.empty()) return 0.0;
+    const myodem::State& s = *state;
+    std::size_t count = 0;
+    for (std::size_t b = 0; b < first.size(); ++b) {
+      const Index i = first[b], j = second[b];
+      const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+      if (std::sqrt(dx * dx + dy * dy + dz * dz) - rest_length[b] > ratio * critical_elongation[b]) ++count;
+    }
+    return static_cast<double>(count) / static_cast<double>(first.size());
+  }
 };
 
 class ActiveFiberLaw final : public myodem::Plugin {
@@ -47,6 +65,8 @@ class ActiveFiberLaw final : public myodem::Plugin {
 
   void declare(myodem::Declarations& d) const override {
     d.publishes(force_name());
+    d.publishes(descending_name());
+    d.publishes(overstretched_name());
   }
 
   void init(Context& ctx) override {
@@ -58,12 +78,14 @@ class ActiveFiberLaw final : public myodem::Plugin {
     const myodem::BondFamily& family = model.find_bond_family(config_.family);
 
     // own copy of the springs and their critical elongation lc = ratio*l0
-    first_ = family.first;
-    second_ = family.second;
-    rest_length_ = family.rest_length;
-    critical_elongation_.resize(rest_length_.size());
-    for (std::size_t b = 0; b < rest_length_.size(); ++b)
-      critical_elongation_[b] = config_.lc_ratio * rest_length_[b];
+    record_ = std::make_shared<ActiveForceRecord>();
+    record_->state = &model.state();
+    record_->first = family.first;
+    record_->second = family.second;
+    record_->rest_length = family.rest_length;
+    record_->critical_elongation.resize(family.rest_length.size());
+    for (std::size_t b = 0; b < family.rest_length.size(); ++b)
+      record_->critical_elongation[b] = config_.lc_ratio * family.rest_length[b];
 
     // the activation: a constant or a quantity published earlier
     if (config_.alpha_is_constant) {
@@ -80,12 +102,21 @@ class ActiveFiberLaw final : public myodem::Plugin {
       alpha_ = model.quantity(config_.alpha_quantity).value;
     }
 
-    record_ = std::make_shared<ActiveForceRecord>();
     std::shared_ptr<const ActiveForceRecord> record = record_;
     model.publish({force_name(), "N",
                    "mean active force per spring of family '" +
                        config_.family + "' (equation 1)",
                    [record] { return record->mean_force; }});
+    // localisation on the descending limb (dl > 0): springs past the law's
+    // peak, and springs stretched past its end (dl > lc: no active force)
+    model.publish({descending_name(), "1",
+                   "fraction of the springs of family '" + config_.family +
+                       "' past the peak of equation 1 (dl > 0.01 lc)",
+                   [record] { return record->fraction_beyond(0.01); }});
+    model.publish({overstretched_name(), "1",
+                   "fraction of the springs of family '" + config_.family +
+                       "' stretched past the end of equation 1 (dl > lc)",
+                   [record] { return record->fraction_beyond(1.0); }});
   }
 
   void force(Context& ctx) override {
@@ -97,10 +128,10 @@ class ActiveFiberLaw final : public myodem::Plugin {
     }
     myodem::State& s = ctx.model.state();
     const double total = myodem::accumulate_active_forces(
-        first_.size(), first_.data(), second_.data(), rest_length_.data(),
-        critical_elongation_.data(), alpha, config_.fmax, s.px.data(),
+        record_->first.size(), record_->first.data(), record_->second.data(), record_->rest_length.data(),
+        record_->critical_elongation.data(), alpha, config_.fmax, s.px.data(),
         s.py.data(), s.pz.data(), s.fx.data(), s.fy.data(), s.fz.data());
-    record_->mean_force = total / static_cast<double>(first_.size());
+    record_->mean_force = total / static_cast<double>(record_->first.size());
   }
 
   bool add_tangent(Context& ctx, myodem::TangentStiffness& k) override {
@@ -109,12 +140,12 @@ class ActiveFiberLaw final : public myodem::Plugin {
     const double alpha = alpha_();
     if (alpha == 0.0 || config_.fmax == 0.0) return true;
     const myodem::State& s = ctx.model.state();
-    for (std::size_t b = 0; b < first_.size(); ++b) {
-      const Index i = first_[b], j = second_[b];
+    for (std::size_t b = 0; b < record_->first.size(); ++b) {
+      const Index i = record_->first[b], j = record_->second[b];
       const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
       const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
-      const double lc = critical_elongation_[b];
-      const double x = (length - rest_length_[b]) / lc;
+      const double lc = record_->critical_elongation[b];
+      const double x = (length - record_->rest_length[b]) / lc;
       if (x < -1.0 || x > 1.0) continue;
       const double force = alpha * config_.fmax * (1.0 - x * x);
       const double slope = -2.0 * alpha * config_.fmax * x / lc;
@@ -130,22 +161,20 @@ class ActiveFiberLaw final : public myodem::Plugin {
     const double alpha_bound =
         config_.alpha_is_constant ? std::max(1.0, std::abs(config_.alpha_constant))
                                   : 1.0;
-    for (std::size_t b = 0; b < first_.size(); ++b) {
+    for (std::size_t b = 0; b < record_->first.size(); ++b) {
       const double slope =
-          2.0 * alpha_bound * config_.fmax / critical_elongation_[b];
-      k_per_element[first_[b]] += slope;
-      k_per_element[second_[b]] += slope;
+          2.0 * alpha_bound * config_.fmax / record_->critical_elongation[b];
+      k_per_element[record_->first[b]] += slope;
+      k_per_element[record_->second[b]] += slope;
     }
   }
 
  private:
   std::string force_name() const { return "active." + config_.family + ".force"; }
+  std::string descending_name() const { return "active." + config_.family + ".descending_fraction"; }
+  std::string overstretched_name() const { return "active." + config_.family + ".overstretched_fraction"; }
 
   ActiveFiberConfig config_;
-  std::vector<Index> first_;
-  std::vector<Index> second_;
-  std::vector<double> rest_length_;          // m
-  std::vector<double> critical_elongation_;  // lc, m
   std::function<double()> alpha_;
   std::shared_ptr<ActiveForceRecord> record_;
 };

@@ -181,6 +181,8 @@ TEST(SingleFiber, SeveralSpringsUniformOnAscendingLimbLocaliseOnDescendingLimb) 
     ASSERT_EQ(strains.size(), 8u);
     const auto [lo, hi] = std::minmax_element(strains.begin(), strains.end());
     EXPECT_LT(*hi - *lo, 1e-6) << "ascending limb: uniform";
+    EXPECT_EQ(run.final("activate", "active.fiber.descending_fraction"), 0.0);
+    EXPECT_EQ(run.final("activate", "active.fiber.overstretched_fraction"), 0.0);
     const double mean = std::accumulate(strains.begin(), strains.end(), 0.0) / strains.size();
     const double F = run.final("activate", "hold.reaction") - run.final("stretch", "hold.reaction");
     EXPECT_NEAR(F, equation1(1.0, mean), 0.01 * kFmax) << "on the parabola";
@@ -191,6 +193,15 @@ TEST(SingleFiber, SeveralSpringsUniformOnAscendingLimbLocaliseOnDescendingLimb) 
     const auto [lo, hi] = std::minmax_element(strains.begin(), strains.end());
     EXPECT_GT(*hi - *lo, 0.2) << "descending limb: some springs overstretch, others shorten";
     EXPECT_GT(*hi, 0.56) << "an overstretched spring past lc carries no active force";
+    // the published fractions count the same springs (lc = 0.56 l0)
+    const auto count = [&](double threshold) {
+      return static_cast<double>(std::count_if(strains.begin(), strains.end(),
+                                               [&](double e) { return e > threshold; })) /
+             static_cast<double>(strains.size());
+    };
+    EXPECT_GT(count(0.56), 0.0);
+    EXPECT_NEAR(run.final("activate", "active.fiber.overstretched_fraction"), count(0.56), 1e-12);
+    EXPECT_NEAR(run.final("activate", "active.fiber.descending_fraction"), count(0.01 * 0.56), 1e-12);
     const double mean = std::accumulate(strains.begin(), strains.end(), 0.0) / strains.size();
     const double F = run.final("activate", "hold.reaction") - run.final("stretch", "hold.reaction");
     EXPECT_GT(std::fabs(F - equation1(1.0, mean)), 0.05 * kFmax) << "the force leaves the parabola";
