@@ -11,11 +11,6 @@
 namespace myodem {
 
 namespace {
-std::uint64_t pair_key(Index a, Index b) {
-  if (a > b) std::swap(a, b);
-  return (static_cast<std::uint64_t>(a) << 32) | b;
-}
-
 Index geom_index(dGeomID g) {
   return static_cast<Index>(reinterpret_cast<std::uintptr_t>(dGeomGetData(g)));
 }
@@ -70,11 +65,31 @@ void OdeContacts::build(const Model& model) {
     members_.erase(std::unique(members_.begin(), members_.end()), members_.end());
   }
   // bonded pairs are never contact candidates
-  bonded_.clear();
+  // (each element's bonded neighbours, sorted: one cache line or two a
+  // lookup, where a hash set of a million pairs missed the cache every time)
+  bond_offset_.assign(n + 1, 0);
   for (const auto& name : model.bond_family_names()) {
     const BondFamily& f = model.find_bond_family(name);
-    for (std::size_t b = 0; b < f.size(); ++b) bonded_.insert(pair_key(f.first[b], f.second[b]));
+    for (std::size_t b = 0; b < f.size(); ++b) {
+      ++bond_offset_[f.first[b] + 1];
+      ++bond_offset_[f.second[b] + 1];
+    }
   }
+  for (std::size_t i = 0; i < n; ++i) bond_offset_[i + 1] += bond_offset_[i];
+  bond_neighbor_.resize(bond_offset_[n]);
+  {
+    std::vector<std::size_t> fill(bond_offset_.begin(), bond_offset_.end() - 1);
+    for (const auto& name : model.bond_family_names()) {
+      const BondFamily& f = model.find_bond_family(name);
+      for (std::size_t b = 0; b < f.size(); ++b) {
+        bond_neighbor_[fill[f.first[b]]++] = f.second[b];
+        bond_neighbor_[fill[f.second[b]]++] = f.first[b];
+      }
+    }
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    std::sort(bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i]),
+              bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i + 1]));
   // blocks: a grid of cells over the bounding box, about block_size
   // elements a cell on average
   double lo[3] = {1e300, 1e300, 1e300}, hi[3] = {-1e300, -1e300, -1e300};
@@ -130,7 +145,9 @@ void OdeContacts::on_pair(dxGeom* a, dxGeom* b) {
   const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
   const double reach = s.radius[i] + s.radius[j] + skin_;
   if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
-  if (bonded_.count(pair_key(i, j))) return;
+  if (std::binary_search(bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i]),
+                         bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i + 1]), j))
+    return;
   scratch_.emplace_back(std::min(i, j), std::max(i, j));
 }
 
@@ -214,7 +231,8 @@ void OdeContacts::update(const Model& model) {
 std::size_t OdeContacts::memory_bytes() const {
   // geoms (ODE sphere ~ 200 B), our arrays, the bonded-pair set
   return members_.size() * 200 + geoms_.size() * sizeof(void*) + blocks_.size() * 300 + ref_x_.size() * 3 * sizeof(double) +
-         (first_.capacity() + second_.capacity()) * sizeof(Index) + bonded_.size() * 32;
+         (first_.capacity() + second_.capacity() + bond_neighbor_.capacity()) * sizeof(Index) +
+         bond_offset_.capacity() * sizeof(std::size_t);
 }
 
 }  // namespace myodem

@@ -14,7 +14,6 @@
 #pragma once
 
 #include <cstdint>
-#include <unordered_set>
 #include <vector>
 
 #include "myodem/plugin.h"
@@ -68,7 +67,10 @@ class OdeContacts : public ContactList {
   std::vector<dxSpace*> blocks_;
   std::vector<dxGeom*> geoms_;
   std::vector<std::vector<dxGeom*>> block_geoms_;
-  std::unordered_set<std::uint64_t> bonded_;
+  // bonded pairs are never candidates: element i's bonded neighbours are
+  // bond_neighbor_[bond_offset_[i] .. bond_offset_[i + 1]), sorted
+  std::vector<std::size_t> bond_offset_;
+  std::vector<Index> bond_neighbor_;
   std::vector<double> ref_x_, ref_y_, ref_z_;  // positions at the last refresh
   std::vector<Index> first_, second_;
   std::vector<std::pair<Index, Index>> scratch_;
