@@ -24,7 +24,8 @@ elements, 1.3e6 springs, about 25 minutes each on one core; the pennate
 MTCs: 3.6e4 elements, a few minutes each). The validation holds at the
 coarse resolution only: at the paper's, fiber springs localise at the peak
 of equation 1 and the force depends on the protocol (the 20-degree pennate
-MTC: 64 N with this one, 69 N with a 1 s ramp; see xml_scenarios/README.md).
+MTC: 64 N with this one, 69 N with a 1 s ramp, 71 N with 3 s; see
+xml_scenarios/README.md).
 --set NAME=VALUE changes the protocol, e.g. --set ramp_duration=1, or
 --set solver=relax --set load_levels=4 --set force_tolerance=1e-4.
 """
