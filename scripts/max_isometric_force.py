@@ -153,11 +153,13 @@ def main():
             ours = force / (fibers * FMAX) if force is not None else "NaN"
             theirs = paper / (paper_fibers * FMAX) if paper is not None else "NaN"
             f.write(f"\"{name}\" {ours} {theirs}\n")
+    # the protocol changes (--set) in the title, so the chart says what it shows
+    label = ("\\n" + " ".join(f"{k}={v}" for k, v in extra.items())) if extra else ""
     script = os.path.join(args.out, "max_isometric_force.gp")
     with open(script, "w") as f:
         f.write(f"""set terminal pngcairo size 1100,650 enhanced font 'Sans,11'
 set output 'max_isometric_force.png'
-set title "Maximal isometric force per fiber, F_max / (fibers x 0.3 N): myodem ({args.resolution}) and the paper (Figure 8a)" noenhanced
+set title "Maximal isometric force per fiber, F_max / (fibers x 0.3 N): myodem ({args.resolution}) and the paper (Figure 8a){label}" noenhanced
 set style data histograms
 set style histogram clustered gap 1
 set style fill solid 0.8 border -1
