@@ -349,11 +349,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
   constexpr double kStep = 1.0;        // fictitious time step
   constexpr double kMaxDamping = 1.8;  // c dt < 2 keeps the update a contraction
   constexpr long long kMassRefresh = 100;
-  std::vector<char> free(n, 1);
-  for (Index i : lists.prescribed) free[i] = 0;
-  std::vector<Index> free_elements;
-  for (std::size_t i = 0; i < n; ++i)
-    if (free[i]) free_elements.push_back(static_cast<Index>(i));
+  const std::vector<Index> free_elements = free_elements_of(lists);
 
   RowSumStiffness bound;
   std::vector<double> k_fallback(n);
@@ -364,12 +360,9 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
       Plugin* plugin = experiment_.instances[p]->plugin.get();
       if (!plugin->add_tangent(context_, bound)) plugin->add_stiffness(model_, k_fallback);
     }
-    auto& row = bound.row_sum();
-    double largest = 0.0;
-    for (std::size_t i = 0; i < n; ++i) {
-      row[i] += 2.0 * k_fallback[i];
-      largest = std::max(largest, row[i]);
-    }
+    for (std::size_t i = 0; i < n; ++i) bound.add_spring_bound(static_cast<Index>(i), k_fallback[i]);
+    const auto& row = bound.row_sum();
+    const double largest = *std::max_element(row.begin(), row.end());
     // an element nothing holds feels no force either: make it heavy
     for (std::size_t i = 0; i < n; ++i) {
       const double m = kMassFactor * kStep * kStep * (row[i] > 0 ? row[i] : largest);
@@ -416,14 +409,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
         }
         largest = std::sqrt(largest2);
         if (!std::isfinite(largest)) throw RunFailure("relaxation diverged (NaN force) in step '" + step.label + "'");
-        // the prescribed elements must also have reached their place: their
-        // velocity (set by the constraint) is then zero
-        bool placed = true;
-        for (Index i : lists.prescribed) {
-          const double jump = kStep * std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
-          if (jump > 1e-9 * s.radius[i]) placed = false;
-        }
-        if (largest < step.force_tolerance && placed && it > 0) {
+        if (largest < step.force_tolerance && constraints_placed(lists) && it > 0) {
           converged = true;
           break;
         }
@@ -451,6 +437,26 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
   }
   restore();
   end_static_step(step, t_start, iterations, rec);
+}
+
+std::vector<Index> Simulation::free_elements_of(const PhaseLists& lists) const {
+  std::vector<char> prescribed(model_.element_count(), 0);
+  for (Index i : lists.prescribed) prescribed[i] = 1;
+  std::vector<Index> free;
+  for (std::size_t i = 0; i < prescribed.size(); ++i)
+    if (!prescribed[i]) free.push_back(static_cast<Index>(i));
+  return free;
+}
+
+bool Simulation::constraints_placed(const PhaseLists& lists) const {
+  // a constraint sets each of its elements' velocity to its remaining move
+  // over ctx.dt: placed when every move is below 1e-9 of the radius
+  const State& s = model_.state();
+  for (Index i : lists.prescribed) {
+    const double jump = context_.dt * std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+    if (jump > 1e-9 * s.radius[i]) return false;
+  }
+  return true;
 }
 
 void Simulation::end_level(const PhaseLists& lists, int level) {
@@ -490,16 +496,11 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
   // K_ff du_f = f_f - K_fp du_p, so a level can be a large step.
   State& s = model_.state();
   const std::size_t n = s.size();
-  std::vector<std::int32_t> slot(n, 0);
-  for (Index i : lists.prescribed) slot[i] = -1;
-  std::int32_t free_count = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    if (slot[i] >= 0) slot[i] = free_count++;
-  std::vector<Index> free_elements;
-  free_elements.reserve(static_cast<std::size_t>(free_count));
-  for (std::size_t i = 0; i < n; ++i)
-    if (slot[i] >= 0) free_elements.push_back(static_cast<Index>(i));
-  const std::size_t dofs = 3 * static_cast<std::size_t>(free_count);
+  const std::vector<Index> free_elements = free_elements_of(lists);
+  // slot[i]: element i's place among the free elements, -1 if prescribed
+  std::vector<std::int32_t> slot(n, -1);
+  for (std::size_t k = 0; k < free_elements.size(); ++k) slot[free_elements[k]] = static_cast<std::int32_t>(k);
+  const std::size_t dofs = 3 * free_elements.size();
 
   TangentAssembler assembler;
   TangentSolver solver;
@@ -526,17 +527,12 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
   // the constraints' wanted moves (velocity * dt), and whether they are all
   // made (below 1e-9 of the element's radius)
   auto read_moves = [&] {
-    bool placed = true;
     for (Index i : lists.prescribed) {
-      const double dt = context_.dt;
-      move[3 * i] = s.vx[i] * dt;
-      move[3 * i + 1] = s.vy[i] * dt;
-      move[3 * i + 2] = s.vz[i] * dt;
-      const double jump = std::sqrt(move[3 * i] * move[3 * i] + move[3 * i + 1] * move[3 * i + 1] +
-                                    move[3 * i + 2] * move[3 * i + 2]);
-      if (jump > 1e-9 * s.radius[i]) placed = false;
+      move[3 * i] = s.vx[i] * context_.dt;
+      move[3 * i + 1] = s.vy[i] * context_.dt;
+      move[3 * i + 2] = s.vz[i] * context_.dt;
     }
-    return placed;
+    return constraints_placed(lists);
   };
 
   const double t_start = context_.time;

@@ -115,6 +115,11 @@ class Simulation {
   void run_newton(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   // one force evaluation as in a time step, without the integration
   void evaluate_forces(const PhaseLists& lists);
+  // relax, newton: the elements no constraint prescribes, in index order
+  std::vector<Index> free_elements_of(const PhaseLists& lists) const;
+  // relax, newton: every constraint's remaining move (velocity * ctx.dt) is
+  // below 1e-9 of its element's radius
+  bool constraints_placed(const PhaseLists& lists) const;
   // after a converged load level (relax, newton): velocities zeroed, sensors, progress
   void end_level(const PhaseLists& lists, int level);
   // after the last level: the step's time, step and iteration counts

@@ -68,16 +68,24 @@ void TangentAssembler::add_coupling(std::int32_t a, Index p, const double k[9], 
   }
 }
 
+namespace {
+// the 3x3 block of a central pair: axial u u^T + lateral I (axial = slope - F/l,
+// lateral = F/l along and across u)
+void central_pair_block(double axial, double lateral, double ux, double uy, double uz, double k[9]) {
+  const double u[3] = {ux, uy, uz};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) k[3 * r + c] = axial * u[r] * u[c] + (r == c ? lateral : 0.0);
+}
+}  // namespace
+
 void TangentAssembler::add_central_pair(Index i, Index j, double slope, double force, double length, double ux,
                                         double uy, double uz) {
   // positive part only (a Hessian modification): a compressed pair's
   // negative lateral stiffness and a falling force/length branch dropped
   const double lateral = positive_part_ ? std::max(force / length, 0.0) : force / length;
   const double axial = (positive_part_ ? std::max(slope, 0.0) : slope) - lateral;
-  const double u[3] = {ux, uy, uz};
   double k[9];
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) k[3 * r + c] = axial * u[r] * u[c] + (r == c ? lateral : 0.0);
+  central_pair_block(axial, lateral, ux, uy, uz, k);
   const std::int32_t a = slot_[i], b = slot_[j];
   if (a >= 0) add_symmetric_block(a, a, k, 1.0);
   if (b >= 0) add_symmetric_block(b, b, k, 1.0);
@@ -99,11 +107,9 @@ double largest_row_sum(const double k[9]) {
 
 void RowSumStiffness::add_central_pair(Index i, Index j, double slope, double force, double length, double ux,
                                        double uy, double uz) {
-  const double lateral = force / length, axial = slope - lateral;
-  const double u[3] = {ux, uy, uz};
+  const double lateral = force / length;
   double k[9];
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) k[3 * r + c] = axial * u[r] * u[c] + (r == c ? lateral : 0.0);
+  central_pair_block(slope - lateral, lateral, ux, uy, uz, k);
   // the block sits on the diagonal and, with the opposite sign, off it
   const double bound = 2.0 * largest_row_sum(k);
   row_sum_[i] += bound;

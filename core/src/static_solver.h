@@ -63,7 +63,7 @@ class RowSumStiffness final : public TangentStiffness {
   // a spring of stiffness k from add_stiffness (a plugin without tangent):
   // k on the diagonal, k off it
   void add_spring_bound(Index i, double k) { row_sum_[i] += 2.0 * k; }
-  std::vector<double>& row_sum() { return row_sum_; }
+  const std::vector<double>& row_sum() const { return row_sum_; }
 
  private:
   std::vector<double> row_sum_;
