@@ -11,6 +11,7 @@
 -->
 <Experiment format="1" name="mtc_cylinder_angled" out_dir="runs" damping="${damping}" mass_scaling="${mass_scaling}">
   <Param name="angle" value="20" unit="deg" doc="fiber angle to the MTC axis"/>
+  <Param name="construction" value="oblique" doc="oblique (the shape sheared along the fibers, every fiber from tendon to tendon) or upright (the shape along z, the fibers a tilted lattice clipped by it: most end on the epimysium of the sides); xml_scenarios/README.md"/>
   <Param name="fibers" value="400" unit="1" doc="number of fibers (400 in the paper)"/>
   <Param name="element_radius" value="0" unit="m" doc="sphere radius (0: half the fiber spacing)"/>
   <Param name="title" value="Cylinder, fibers at ${angle} deg" doc="plot title"/>
@@ -33,7 +34,7 @@
   <Param name="max_iterations" value="1000000" unit="1" doc="relax: iterations allowed per load level"/>
 
   <Step label="build">
-    <BuildEquivalentMTC shape="cylinder" fiber_angle="${angle}" fibers="${fibers}" element_radius="${element_radius}"/>
+    <BuildEquivalentMTC shape="cylinder" construction="${construction}" fiber_angle="${angle}" fibers="${fibers}" element_radius="${element_radius}"/>
   </Step>
 
   <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>

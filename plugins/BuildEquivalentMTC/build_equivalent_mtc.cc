@@ -25,6 +25,7 @@ struct Densities {
 mtc::Config parse(const Params& p) {
   mtc::Config c;
   c.shape = p.text("shape") == "cylinder" ? mtc::Shape::kCylinder : mtc::Shape::kParallelepiped;
+  c.construction = p.text("construction") == "upright" ? mtc::Construction::kUpright : mtc::Construction::kOblique;
   c.angle_deg = p.real("fiber_angle");
   c.fibers = p.integer("fibers");
   c.muscle_length = p.positive("muscle_length");
@@ -166,6 +167,10 @@ myodem::PluginDescriptor descriptor() {
   d.params = {
       myodem::choice_param("shape", "parallelepiped", {"parallelepiped", "cylinder"},
                            "outer shape of the muscle: square oblique prism or circular cylinder"),
+      myodem::choice_param("construction", "oblique", {"oblique", "upright"},
+                           "how angled fibers fill the shape: oblique = the shape sheared along the fibers, every "
+                           "fiber from tendon to tendon; upright = the shape stands along z, the fibers are a tilted "
+                           "lattice clipped by it (most end on the epimysium of the sides)"),
       myodem::real_param("fiber_angle", "0", "deg", "angle of the fibers to the MTC axis z, in [0, 90)"),
       myodem::int_param("fibers", "400",
                         "number of fibers: a perfect square (parallelepiped) or a disk-grid count (cylinder: "

@@ -35,8 +35,16 @@ enum class Kind : std::uint8_t {
   kCap,           // epimysium closing the muscle's ends around the tendon
 };
 
+// How the fibers fill the shape at a non-zero angle (README.md):
+// oblique = the shape is sheared along the fibers, every fiber of full length
+// from tendon to tendon; upright = the shape stands along z and the fibers
+// are the lines of a lattice tilted by the angle, clipped by the shape: most
+// end on the epimysium of the sides.
+enum class Construction { kOblique, kUpright };
+
 struct Config {
   Shape shape = Shape::kParallelepiped;
+  Construction construction = Construction::kOblique;
   double angle_deg = 0.0;         // fiber angle to z (deg), [0, 90)
   long long fibers = 400;
   double muscle_length = 0.134;   // m
@@ -57,14 +65,19 @@ struct GeometryError : std::invalid_argument {
   std::string param;
 };
 
-// One straight line of elements along t: a fiber, or a line of the sheath.
-// Element m (0 <= m <= springs) is at anchor + (mu0 + m * h) * t.
+// One straight line of elements along t (or along z): a fiber, or a line of
+// the sheath. Element m (0 <= m <= springs) is at anchor + (mu0 + m * h) * d,
+// d = t, or z for a vertical line.
 struct Line {
   double ax = 0, ay = 0, az = 0;  // anchor (m)
   double mu0 = 0;                 // parameter of the first element (m)
   double h = 0;                   // distance between consecutive elements (m)
   int springs = 0;                // elements - 1
   bool fiber = true;              // false: sheath
+  bool vertical = false;          // along z instead of t (upright sheath)
+  // a fiber's first / last element faces a tendon plane (gets a junction);
+  // false where the fiber ends on the sides (upright construction)
+  bool bottom_junction = true, top_junction = true;
 };
 
 // Names and order of the bond families.
@@ -186,6 +199,106 @@ inline double prism_min_distance(double s, double h, double sin_a, double cos_a)
 
 }  // namespace detail
 
+namespace detail {
+
+// The upright construction's lines (README.md, "Upright"). Fibers: the lines
+// of the lattice u = (i + o) s cos a along n, y = (j + o) s, elements 2r
+// apart along t in phase on every line (mu = mu_0 + m 2r: a rectangular lattice
+// tilted by a, so that every element has the same ECM neighbours), clipped
+// to the muscle (centres within r of the tendon planes, x within the
+// outermost fiber column of the z-section at that y); a line keeps at least
+// two elements. The phase leaves a gap of up to 2r cos a between a fiber's
+// end and the tendon plane, which its junction bonds span. Sheath: the lattice's lines one spacing outside in y
+// (prism), and vertical lines one spacing outside the fibers' x extent (or
+// radius, cylinder).
+inline void plan_upright_lines(Plan& p, const std::vector<std::array<double, 2>>& grid, long long side) {
+  const Config& c = p.config;
+  const bool prism = c.shape == Shape::kParallelepiped;
+  const double s = p.spacing, r = p.radius, L = c.muscle_length, T = c.tendon_length;
+  const double sa = p.tx, ca = p.tz, h = 2 * r, su = s * ca;
+  const double zlo = T + r - p.z_mid, zhi = T + L - r - p.z_mid;  // relative to mid-height
+  const double eps = 1e-9 * s;
+  // mu = phase + m h on every line: the central line starts on the bottom
+  // tendon plane (at 0 deg, every line)
+  const double phase = zlo / ca;
+  // half extent of the fibers' x at y, and the fibers' largest radius
+  double half_x = 0.5 * (c.muscle_width - s) + eps, rho = 0;
+  for (const auto& g : grid) rho = std::max(rho, std::hypot(g[0], g[1]) * s);
+  rho += eps;
+  auto extent = [&](double y) {
+    if (prism) return half_x;
+    return std::fabs(y) <= rho ? std::sqrt(rho * rho - y * y) : -1.0;
+  };
+  // one line of the lattice at (u, y), clipped to |x| <= X; false if it keeps
+  // fewer than two elements
+  auto clip = [&](double u, double y, double X, bool fiber) {
+    if (X < 0) return false;
+    double lo = (zlo + u * sa) / ca, hi = (zhi + u * sa) / ca;
+    bool bottom = true, top = true;
+    if (sa > 0) {
+      const double xlo = (-X - u * ca) / sa, xhi = (X - u * ca) / sa;
+      if (xlo > lo) lo = xlo, bottom = false;
+      if (xhi < hi) hi = xhi, top = false;
+    } else if (std::fabs(u) > X) {
+      return false;
+    }
+    const long long m0 = static_cast<long long>(std::ceil((lo - phase) / h - 1e-9));
+    const long long m1 = static_cast<long long>(std::floor((hi - phase) / h + 1e-9));
+    if (m1 - m0 < 1) return false;
+    Line l;
+    l.ax = u * ca;
+    l.ay = y;
+    l.az = p.z_mid - u * sa;
+    l.mu0 = phase + double(m0) * h;
+    l.h = h;
+    l.springs = static_cast<int>(m1 - m0);
+    l.fiber = fiber;
+    l.bottom_junction = bottom;
+    l.top_junction = top;
+    p.lines.push_back(l);
+    return true;
+  };
+  // prism: x = (i - (side - 1)/2) s in a z-section; cylinder: (i + 1/2) s
+  const double o = prism ? -0.5 * double(side - 1) : 0.5;
+  const double reach_x = (prism ? half_x : rho) * ca + 0.5 * L * sa;
+  const long long imax = static_cast<long long>(std::ceil(reach_x / su)) + 2;
+  const long long jlo = prism ? 0 : -static_cast<long long>(std::ceil(rho / s)) - 1;
+  const long long jhi = prism ? side - 1 : -jlo;
+  for (long long j = jlo; j <= jhi; ++j)
+    for (long long i = -imax; i <= imax; ++i) {
+      const double y = (double(j) + o) * s;
+      clip((double(i) + o) * su, y, extent(y), true);
+    }
+  p.fiber_count = p.lines.size();
+  if (!c.epimysium) return;
+  const int nz = springs_for(L - 2 * r, r);
+  auto vertical = [&](double x, double y) {
+    Line l;
+    l.ax = x;
+    l.ay = y;
+    l.az = p.z_mid;
+    l.mu0 = -0.5 * (L - 2 * r);
+    l.h = (L - 2 * r) / nz;
+    l.springs = nz;
+    l.fiber = false;
+    l.vertical = true;
+    p.lines.push_back(l);
+  };
+  if (prism) {
+    for (long long j : {-1LL, side})
+      for (long long i = -imax; i <= imax; ++i) clip((double(i) + o) * su, (double(j) + o) * s, half_x, false);
+    for (long long j = -1; j <= side; ++j)
+      for (double x : {-half_x - s, half_x + s}) vertical(x, (double(j) + o) * s);
+  } else {
+    const double rs = rho + s;
+    p.sheath_radius = rs;
+    const int count = std::max(3, static_cast<int>(std::floor(M_PI / std::asin(std::min(1.0, s / (2 * rs))))));
+    for (int k = 0; k < count; ++k) vertical(rs * std::cos(2 * M_PI * k / count), rs * std::sin(2 * M_PI * k / count));
+  }
+}
+
+}  // namespace detail
+
 // Checks the configuration and lays out the lines and the tendon lattice.
 // Throws GeometryError naming the parameter at fault.
 inline Plan make_plan(const Config& c) {
@@ -218,14 +331,27 @@ inline Plan make_plan(const Config& c) {
   p.tx = sa;
   p.tz = ca;
   p.z_mid = T + 0.5 * L;
-  p.bottom_x = -0.5 * L * std::tan(p.theta);
-  p.top_x = 0.5 * L * std::tan(p.theta);
   const bool prism = c.shape == Shape::kParallelepiped;
+  const bool upright = c.construction == Construction::kUpright;
+  // oblique: the tendons sit under the muscle's ends, L tan a apart along x;
+  // upright: both on the z axis
+  p.bottom_x = upright ? 0.0 : -0.5 * L * std::tan(p.theta);
+  p.top_x = -p.bottom_x;
 
   // -- fiber cross-section and radius
   std::vector<std::array<double, 2>> grid;  // fiber positions in units of the spacing
   long long side = 0;
-  if (prism) {
+  if (upright && !prism) {
+    // the cylinder's z-section is a disc of area W^2: a disk grid of spacing
+    // W / sqrt(N), the fibers that cross the muscle's mid-height
+    grid = disk_grid(c.fibers);
+    if (grid.empty())
+      throw GeometryError("fibers", "the cylinder's fibers are a disk grid (whole shells of a square lattice): " +
+                                        std::to_string(c.fibers) + " is not realisable" +
+                                        detail::nearest_counts(disk_counts(2 * c.fibers + 16), c.fibers));
+    p.spacing = W / std::sqrt(double(c.fibers));
+    p.bundle_radius = W / std::sqrt(M_PI);
+  } else if (prism) {
     side = static_cast<long long>(std::llround(std::sqrt(double(c.fibers))));
     if (side * side != c.fibers) {
       std::vector<long long> squares;
@@ -250,7 +376,17 @@ inline Plan make_plan(const Config& c) {
     const int n = detail::springs_for(length, r);
     return n >= 1 ? length / n : 2 * r;
   };
-  if (c.element_radius > 0) {
+  if (upright) {
+    // the tilted lattice: lines s cos(a) apart along n (so s apart along x
+    // in a z-section) and s along y, elements 2r apart along the lines
+    const double limit = s * ca;
+    p.radius = c.element_radius > 0 ? c.element_radius : 0.5 * limit;
+    if (2 * p.radius > limit * (1 + 1e-12))
+      throw GeometryError("element_radius",
+                          "elements of radius " + num(p.radius) + " m overlap: the tilted fiber lattice puts lines " +
+                              num(limit) + " m apart (fiber spacing " + num(s) + " m x cos(fiber_angle)); use at most " +
+                              num(0.5 * limit) + " m");
+  } else if (c.element_radius > 0) {
     p.radius = c.element_radius;
     const double limit = prism ? detail::prism_min_distance(s, prism_h(p.radius), sa, ca) : s;
     if (2 * p.radius > limit * (1 + 1e-12))
@@ -282,7 +418,7 @@ inline Plan make_plan(const Config& c) {
       const double side_t = std::floor(Wt / (2 * radius)), layers = std::floor(T / (2 * radius));
       return double(c.fibers) * (L / cos_a / (2 * radius) + 1) + 2.0 * layers * side_t * side_t;
     };
-    const double estimate = count(r, ca);
+    const double estimate = count(r, upright ? 1.0 : ca);
     // the same model at angle 0 (and its auto radius): is the angle to blame?
     const double straight = count(c.element_radius > 0 ? r : 0.5 * W / std::sqrt(double(c.fibers)), 1.0);
     if (estimate > 3e7)
@@ -305,7 +441,9 @@ inline Plan make_plan(const Config& c) {
     }
 
   // -- lines
-  if (prism) {
+  if (upright) {
+    detail::plan_upright_lines(p, grid, side);
+  } else if (prism) {
     const double length = (L - 2 * r) / ca;
     const int n = detail::springs_for(length, r);
     if (n < 1)
@@ -431,16 +569,21 @@ inline Layout make_layout(const Plan& p) {
 
   // -- fibers and sheath lines
   std::vector<std::vector<std::uint32_t>> line_ids(p.lines.size());
+  std::vector<const Line*> fiber_lines;  // the line of out.fibers[k]
   for (std::size_t l = 0; l < p.lines.size(); ++l) {
     const Line& line = p.lines[l];
     for (int m = 0; m <= line.springs; ++m) {
       const double mu = line.mu0 + m * line.h;
-      const std::uint32_t id = add(line.ax + mu * p.tx, line.ay, line.az + mu * p.tz,
+      const double dx = line.vertical ? 0.0 : p.tx, dz = line.vertical ? 1.0 : p.tz;
+      const std::uint32_t id = add(line.ax + mu * dx, line.ay, line.az + mu * dz,
                                    line.fiber ? Kind::kFiber : Kind::kSheath, static_cast<std::int32_t>(l));
       line_ids[l].push_back(id);
       (line.fiber ? out.fiber_elements : out.epimysium).push_back(id);
     }
-    if (line.fiber) out.fibers.push_back(line_ids[l]);
+    if (line.fiber) {
+      out.fibers.push_back(line_ids[l]);
+      fiber_lines.push_back(&line);
+    }
   }
 
   const auto top = build_tendon(p.top_x, T + L, Kind::kTendonTop);
@@ -451,7 +594,9 @@ inline Layout make_layout(const Plan& p) {
     std::vector<std::array<int, 2>> tendon_sorted = p.tendon_points;
     std::sort(tendon_sorted.begin(), tendon_sorted.end());
     const double st = p.tendon_spacing;
-    const double half = prism ? 0.5 * c.muscle_width + 0.5 * s : p.sheath_radius / std::cos(p.theta);
+    const bool upright = c.construction == Construction::kUpright;
+    const double half = prism ? 0.5 * c.muscle_width + 0.5 * s
+                              : p.sheath_radius / (upright ? 1.0 : std::cos(p.theta));
     const double half_y = prism ? half : p.sheath_radius;
     const int reach = static_cast<int>(std::ceil(std::max(half, half_y) / st)) + 1;
     auto cap_layer = [&](double x_axis, double z) {
@@ -515,9 +660,9 @@ inline Layout make_layout(const Plan& p) {
       if (d2[q] <= cut * cut) bond(kMtjFamily, end, layer[q]);
     out.mtj.push_back(end);
   };
-  for (const auto& f : out.fibers) {
-    junction(f.front(), bottom.back());
-    junction(f.back(), top.front());
+  for (std::size_t k = 0; k < out.fibers.size(); ++k) {
+    if (fiber_lines[k]->bottom_junction) junction(out.fibers[k].front(), bottom.back());
+    if (fiber_lines[k]->top_junction) junction(out.fibers[k].back(), top.front());
   }
   std::sort(out.mtj.begin(), out.mtj.end());
 

@@ -45,6 +45,7 @@ struct Case {
   std::string name, shape;
   double angle;
   int fibers;
+  std::string construction = "oblique";
 };
 
 void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
@@ -71,7 +72,8 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
   test::TempDir dir{"mtc_" + c.name};
   const auto file = dir / "mtc.xml";
   test::write_text(file, experiment("shape=\"" + c.shape + "\" fiber_angle=\"" + std::to_string(c.angle) +
-                                    "\" fibers=\"" + std::to_string(c.fibers) + "\""));
+                                    "\" fibers=\"" + std::to_string(c.fibers) + "\" construction=\"" +
+                                    c.construction + "\""));
   auto run = test::run_experiment(file, {}, dir / "run");
   ASSERT_EQ(run.record().status, "completed") << run.record().message;
   const Model& model = run.model();
@@ -81,16 +83,27 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
   const double r = s.radius[0];
   const bool cylinder = c.shape == "cylinder";
   const double theta = c.angle * M_PI / 180.0;
+  const bool upright = c.construction == "upright";
+  const double z_mid = kT + 0.5 * kL;
 
-  // fiber count
-  ASSERT_EQ(model.fibers().size(), static_cast<std::size_t>(c.fibers));
+  // fiber count: the fibers that cross the muscle's mid-height (upright: the
+  // others are shorter lines of the tilted lattice), within one spring (the
+  // outermost columns of the z-section end there)
+  std::size_t crossing = 0;
+  for (const auto& f : model.fibers()) {
+    const double spring = std::fabs(s.z0[f[1]] - s.z0[f[0]]);
+    crossing += s.z0[f.front()] < z_mid + spring && s.z0[f.back()] > z_mid - spring;
+  }
+  EXPECT_EQ(crossing, static_cast<std::size_t>(c.fibers));
+  if (!upright) ASSERT_EQ(model.fibers().size(), static_cast<std::size_t>(c.fibers));
+  const int lines = static_cast<int>(model.fibers().size());
 
   // named sets, all non-empty; fiber_<k> is fiber k
   for (const char* name : {"tendon_bottom", "tendon_top", "tendon", "fibers", "epimysium", "mtj"}) {
     ASSERT_TRUE(model.has_set(name)) << name;
     EXPECT_FALSE(model.set(name).empty()) << name;
   }
-  for (int k = 0; k < c.fibers; ++k) {
+  for (int k = 0; k < lines; ++k) {
     const std::string name = "fiber_" + std::to_string(k);
     ASSERT_TRUE(model.has_set(name)) << name;
     EXPECT_EQ(model.set(name), model.fibers()[k]) << name;
@@ -100,7 +113,48 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
     ASSERT_TRUE(model.has_bond_family(f)) << f;
     EXPECT_GT(model.find_bond_family(f).size(), 0u) << f;
   }
-  EXPECT_EQ(model.set("mtj").size(), 2u * c.fibers);  // both ends of every fiber
+  // mtj: the fiber ends bonded to a tendon; oblique: both ends of every
+  // fiber; upright: the ends on the tendon planes, the others end on the
+  // sides and are bonded to the epimysium there
+  {
+    const BondFamily& mtj = model.find_bond_family("mtj");
+    std::vector<char> in_mtj(n, 0), tendon_element(n, 0), epi(n, 0), end(n, 0);
+    for (Index i : model.set("tendon")) tendon_element[i] = 1;
+    for (Index i : model.set("epimysium")) epi[i] = 1;
+    for (std::size_t b = 0; b < mtj.size(); ++b) {
+      ASSERT_NE(tendon_element[mtj.first[b]], tendon_element[mtj.second[b]]) << "mtj bond " << b;
+      in_mtj[tendon_element[mtj.first[b]] ? mtj.second[b] : mtj.first[b]] = 1;
+    }
+    for (const auto& f : model.fibers()) end[f.front()] = end[f.back()] = 1;
+    std::size_t ends_bonded = 0;
+    for (Index i : model.set("mtj")) {
+      EXPECT_TRUE(end[i] && in_mtj[i]) << "mtj element " << i;
+      ends_bonded += in_mtj[i];
+    }
+    EXPECT_EQ(ends_bonded, model.set("mtj").size());
+    if (!upright) {
+      EXPECT_EQ(model.set("mtj").size(), 2u * c.fibers);
+    } else {
+      std::vector<char> to_epi(n, 0);
+      const BondFamily& e = model.find_bond_family("epimysium");
+      for (std::size_t b = 0; b < e.size(); ++b) {
+        if (epi[e.first[b]]) to_epi[e.second[b]] = 1;
+        if (epi[e.second[b]]) to_epi[e.first[b]] = 1;
+      }
+      std::size_t on_sides = 0;
+      for (const auto& f : model.fibers())
+        for (Index i : {f.front(), f.back()})
+          if (!in_mtj[i]) {
+            ++on_sides;
+            EXPECT_TRUE(to_epi[i]) << "fiber end " << i << " is bonded neither to a tendon nor to the epimysium";
+          }
+      // at 20 deg most fiber ends are on the sides; at 0 none
+      if (c.angle > 0)
+        EXPECT_GT(on_sides, model.set("mtj").size());
+      else
+        EXPECT_EQ(on_sides, 0u);
+    }
+  }
 
   // overall dimensions, within one element size (2r), from element surfaces
   std::vector<Index> all(n);
@@ -116,18 +170,17 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
   // widths along y (unaffected by the angle): square side, or the diameter
   // of equal area (cylinder: the bundle's perpendicular section is
   // W^2 cos(a), so that the z-section keeps W^2)
-  const double muscle_y = cylinder ? 2 * kW * std::sqrt(std::cos(theta) / M_PI) : kW;
+  const double muscle_y = !cylinder ? kW : upright ? 2 * kW / std::sqrt(M_PI) : 2 * kW * std::sqrt(std::cos(theta) / M_PI);
   const double tendon_y = cylinder ? 2 * kWt / std::sqrt(M_PI) : kWt;
   EXPECT_NEAR(extent(s.y0, fibers) + 2 * r, muscle_y, 2 * r);
   EXPECT_NEAR(extent(s.y0, tendon) + 2 * r, tendon_y, 2 * r);
   // the central z-section along x: W (prism) or the ellipse's axis
   {
     std::vector<Index> slab;
-    const double z_mid = kT + 0.5 * kL;
     for (Index i : fibers)
       if (std::fabs(s.z0[i] - z_mid) <= 1.5 * r) slab.push_back(i);
     ASSERT_FALSE(slab.empty());
-    const double muscle_x = cylinder ? muscle_y / std::cos(theta) : kW;
+    const double muscle_x = cylinder && !upright ? muscle_y / std::cos(theta) : cylinder ? muscle_y : kW;
     EXPECT_NEAR(extent(s.x0, slab) + 2 * r, muscle_x, 2 * r + 3 * r * std::tan(theta));
   }
   // the grips are the end layers
@@ -145,8 +198,8 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
     shortest = std::min(shortest, length);
     longest = std::max(longest, length);
   }
-  EXPECT_NEAR(sum / c.fibers, c.angle, 0.5);
-  if (cylinder && c.angle > 0) {
+  EXPECT_NEAR(sum / lines, c.angle, 0.5);
+  if ((cylinder || upright) && c.angle > 0) {
     EXPECT_LT(shortest, longest - r);  // shorter fibers at the external surface
   } else {
     EXPECT_NEAR(shortest, longest, 1e-12);  // every fiber spans the muscle
@@ -198,7 +251,10 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
 INSTANTIATE_TEST_SUITE_P(Shapes, EquivalentMTC,
                          ::testing::Values(Case{"parallelepiped_0", "parallelepiped", 0.0, 16},
                                            Case{"parallelepiped_20", "parallelepiped", 20.0, 16},
-                                           Case{"cylinder_20", "cylinder", 20.0, 32}),
+                                           Case{"cylinder_20", "cylinder", 20.0, 32},
+                                           Case{"parallelepiped_20_upright", "parallelepiped", 20.0, 16, "upright"},
+                                           Case{"cylinder_20_upright", "cylinder", 20.0, 32, "upright"},
+                                           Case{"parallelepiped_0_upright", "parallelepiped", 0.0, 16, "upright"}),
                          [](const auto& info) { return info.param.name; });
 
 // The paper's resolution: 400 fibers (a 20 x 20 grid), built in < 5 s (with
@@ -232,6 +288,8 @@ TEST(EquivalentMTCErrors, RefusesImpossibleParametersNamingThem) {
       {"fiber_angle=\"89.99\"", "fiber_angle", "limit 3e7"},
       {"element_radius=\"0.5e-3\"", "element_radius", "overlap"},
       {"shape=\"cylinder\" element_radius=\"0.5e-3\"", "element_radius", "overlap"},
+      {"construction=\"upright\" fiber_angle=\"20\" element_radius=\"0.3e-3\"", "element_radius", "tilted"},
+      {"construction=\"sideways\"", "construction", "upright"},
   };
   test::TempDir dir{"mtc_errors"};
   for (const Bad& bad : cases) {
