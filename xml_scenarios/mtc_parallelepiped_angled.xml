@@ -23,6 +23,7 @@
   <Param name="ecm_compression" value="10" unit="1" doc="ECM compression stiffness / tension stiffness, except along the fibers (Figure 6b branch 2; not given by the paper)"/>
   <Param name="epimysium_modulus" value="0.1e6" unit="Pa" doc="epimysium Young's modulus (not given by the paper)"/>
   <Param name="contact_stiffness" value="100" unit="N/m" doc="fiber-fiber contact penalty stiffness (Figure 6b branch 3)"/>
+  <Param name="contact_skin" value="0" unit="m" doc="Verlet skin of the contact list (0: 0.2 x the mean radius); one radius (3e-4) refreshes far less often in relaxation runs of the 400-fiber models (SphereContact README)"/>
   <Param name="vtk_every" value="1000000000" unit="1" doc="steps between VTK snapshots (besides the start and each step's end)"/>
   <Param name="damping" value="200" unit="1/s" doc="global viscous damping (2000, as for the single fiber, overdamps the soft fiber/ECM modes: the model then creeps to equilibrium for seconds)"/>
   <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
@@ -44,7 +45,7 @@
   <BondSpring family="ecm_axial" young_modulus="0.1e6" compression_ratio="1"/>
   <BondSpring family="epimysium" young_modulus="${epimysium_modulus}"/>
   <BondSpring family="tendon_epimysium" young_modulus="800e6"/>
-  <SphereContact set="fibers" stiffness="${contact_stiffness}"/>
+  <SphereContact set="fibers" stiffness="${contact_stiffness}" skin="${contact_skin}"/>
   <IsometricHold name="hold" fixed="tendon_bottom" moving="tendon_top" strain="${strain}" stretch_duration="${stretch_duration}"/>
   <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="${stretch_duration}+${settle}"/>
   <ActiveFiberLaw family="fiber" alpha="alpha" fmax="0.3" lc_ratio="0.56"/>
