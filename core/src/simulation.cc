@@ -377,7 +377,14 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
   rec.time_step = 0;
   rec.auto_time_step = false;
   std::uint64_t iterations = 0;
-  static const bool trace = std::getenv("MYODEM_RELAX_TRACE") != nullptr;
+  // MYODEM_RELAX_TRACE=1: a line every 5000 iterations; =N (N > 1): every N
+  static const long long trace_every = [] {
+    const char* v = std::getenv("MYODEM_RELAX_TRACE");
+    if (!v) return 0LL;
+    const long long n = std::atoll(v);
+    return n > 1 ? n : 5000LL;
+  }();
+  const bool trace = trace_every > 0;
   progress_.begin_levels(step.label, "relax", static_cast<std::uint64_t>(step.load_levels), t_start, step.duration);
   auto restore = [&] {
     s.mass = physical_mass;
@@ -395,8 +402,11 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
         evaluate_forces(lists);
         if (it % kMassRefresh == 0) refresh_masses();
         double largest2 = 0.0, num = 0.0, den = 0.0;
+        Index worst = 0;
         for (Index i : free_elements) {
-          largest2 = std::max(largest2, s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i]);
+          const double f2 = s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i];
+          if (f2 > largest2) worst = i;
+          largest2 = std::max(largest2, f2);
           if (it > 0) {
             // the last increment dx = v dt and the force change it caused
             const double dx = s.vx[i] * kStep, dy = s.vy[i] * kStep, dz = s.vz[i] * kStep;
@@ -416,8 +426,12 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
         // a negative quotient (the path crosses a region of negative
         // curvature): keep the last damping
         if (den > 0 && num > 0) damping = std::min(2.0 * std::sqrt(num / den) / kStep, kMaxDamping / kStep);
-        if (trace && it % 5000 == 0)
-          std::fprintf(stderr, "relax level %d it %lld max|f| %.3e damping %.3e\n", level, it, largest, damping);
+        if (trace && it % trace_every == 0)
+          std::fprintf(stderr,
+                       "relax level %d it %lld max|f| %.3e N on element %lld at (%.4g, %.4g, %.4g) m, damping %.3e, "
+                       "%llu contact refreshes so far\n",
+                       level, it, largest, static_cast<long long>(worst), s.px[worst], s.py[worst], s.pz[worst],
+                       damping, static_cast<unsigned long long>(contacts_.refreshes()));
         integrate_symplectic_euler(s, kStep, damping, lists.prescribed, context_.threads);
         ++iterations;
         ++context_.step;
