@@ -26,8 +26,16 @@ coarse resolution only: at the paper's, fiber springs localise at the peak
 of equation 1 and the force depends on the protocol (the 20-degree pennate
 MTC: 64 N with this one, 69 N with a 1 s ramp, 71 N with 3 s; see
 xml_scenarios/README.md).
---set NAME=VALUE changes the protocol, e.g. --set ramp_duration=1, or
---set solver=relax --set load_levels=4 --set force_tolerance=1e-4.
+--protocol relax relaxes each model to static equilibrium instead
+(solver=relax, the activation in 2 load levels, alpha 0.5 and 1, net forces
+below 0.1 mN; at the paper's resolution the contact skin is one radius,
+3e-4 m): the relaxed column of xml_scenarios/README.md's paper-resolution
+table (aligned parallelepiped 165 s, pennate MTCs 2-4 minutes, angled
+parallelepiped 14 minutes on one core; the cylinder did not converge).
+--construction upright builds the two angled equivalent MTCs upright (a
+right box / cylinder, the fibers clipped by its sides; BuildEquivalentMTC
+README).
+--set NAME=VALUE changes the protocol, e.g. --set ramp_duration=1.
 """
 import argparse
 import concurrent.futures
@@ -46,6 +54,14 @@ FMAX = 0.3  # N per fiber
 COARSE_TIMING = {"stretch_duration": "0.01", "settle": "0.1", "ramp_duration": "0.1",
                  "mass_scaling": "3e-6", "max_residual_force": "1e-2"}
 PAPER_TIMING = dict(COARSE_TIMING, settle="0.3")
+# relaxation: the ramp's 0.2 s (ramp + settle) in 4 levels, i.e. the
+# activation at alpha 0.5 and 1 and twice at 1
+RELAX = {"solver": "relax", "load_levels": "4", "force_tolerance": "1e-4", "stretch_duration": "0.05",
+         "settle": "0.1", "ramp_duration": "0.1"}
+# scenarios with a contact list (contact_skin) and with a construction
+MTC_SCENARIOS = ("mtc_parallelepiped_aligned.xml", "mtc_parallelepiped_angled.xml", "mtc_cylinder_angled.xml",
+                 "pennate_mtc.xml")
+ANGLED = ("mtc_parallelepiped_angled.xml", "mtc_cylinder_angled.xml")
 # architecture, scenario, paper value (N), coarse overrides, paper fibers
 ARCHITECTURES = [
     ("1 fiber + tendons", "single_fiber_isometric.xml", 0.3, {"fiber_springs": None}, 1),
@@ -77,6 +93,10 @@ def main():
     ap.add_argument("--resolution", choices=["coarse", "paper"], default="coarse")
     ap.add_argument("--angles", default="10,20,30,40", help="pennation angles (deg)")
     ap.add_argument("--out", default=os.path.join(ROOT, "runs", "max_isometric_force"))
+    ap.add_argument("--protocol", choices=["fast", "relax"], default="fast",
+                    help="fast: the dynamic protocol above; relax: dynamic relaxation to static equilibrium")
+    ap.add_argument("--construction", choices=["oblique", "upright"], default="oblique",
+                    help="how the angled equivalent MTCs are built (BuildEquivalentMTC README)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--force", action="store_true", help="replace --out if it exists")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -98,22 +118,38 @@ def main():
         shutil.rmtree(args.out)
     os.makedirs(os.path.join(args.out, "runs"))
 
+    def protocol(scenario):
+        if args.protocol == "relax":
+            timing = dict(RELAX)
+            if args.resolution == "paper" and scenario in MTC_SCENARIOS:
+                timing["contact_skin"] = "3e-4"
+        else:
+            timing = dict(COARSE_TIMING) if args.resolution == "coarse" else dict(PAPER_TIMING)
+        if scenario in ANGLED:
+            timing["construction"] = args.construction
+        return timing
+
     jobs = []
     for name, scenario, paper, coarse, paper_fibers in ARCHITECTURES:
-        overrides = dict(COARSE_TIMING) if args.resolution == "coarse" else dict(PAPER_TIMING)
+        overrides = protocol(scenario)
         if args.resolution == "coarse":
             overrides.update(coarse)
         fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
         overrides.update(extra)
+        if scenario in ANGLED and args.construction == "upright":
+            name += ", upright"
         jobs.append((name, scenario, paper, overrides, fibers))
     for angle in [a for a in args.angles.split(",") if a]:
-        overrides = dict(COARSE_TIMING, **PENNATE_COARSE) if args.resolution == "coarse" else dict(PAPER_TIMING)
+        overrides = protocol("pennate_mtc.xml")
+        if args.resolution == "coarse":
+            overrides.update(PENNATE_COARSE)
         overrides["angle"] = angle
         fibers = int(overrides.get("fibers", 400))
         overrides.update(extra)
         jobs.append((f"pennate, {angle} deg", "pennate_mtc.xml", None, overrides, fibers))
 
-    print(f"maximal isometric force, {args.resolution} resolution, {len(jobs)} runs, {args.jobs} at a time")
+    print(f"maximal isometric force, {args.resolution} resolution, {args.protocol} protocol, "
+          f"{args.construction} angled MTCs, {len(jobs)} runs, {args.jobs} at a time")
     rows = []
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futures = {}
@@ -154,7 +190,10 @@ def main():
             theirs = paper / (paper_fibers * FMAX) if paper is not None else "NaN"
             f.write(f"\"{name}\" {ours} {theirs}\n")
     # the protocol changes (--set) in the title, so the chart says what it shows
-    label = ("\\n" + " ".join(f"{k}={v}" for k, v in extra.items())) if extra else ""
+    changes = ([f"protocol={args.protocol}"] if args.protocol != "fast" else []) + \
+              ([f"construction={args.construction}"] if args.construction != "oblique" else []) + \
+              [f"{k}={v}" for k, v in extra.items()]
+    label = ("\\n" + " ".join(changes)) if changes else ""
     script = os.path.join(args.out, "max_isometric_force.gp")
     with open(script, "w") as f:
         f.write(f"""set terminal pngcairo size 1100,650 enhanced font 'Sans,11'
