@@ -4,8 +4,8 @@
 // settles, net forces below 10 mN at the end), and gives a maximal
 // isometric force between a measured fraction of the ideal bound fibers x
 // Fmax and the bound; the aligned parallelepiped is stronger than the
-// angled one, and the pennate MTC's force falls from 20 to 30 to 40
-// degrees. The orderings that do not hold yet (cylinder < angled
+// angled one (oblique or upright), and the pennate MTC's force falls from
+// 20 to 30 to 40 degrees. The orderings that do not hold yet (cylinder < angled
 // parallelepiped; 10 > 20 degrees) and the paper's values are not
 // asserted (xml_scenarios/README.md).
 #include <gtest/gtest.h>
@@ -42,6 +42,16 @@ TEST(Architectures, ParallelepipedsAlignedStrongerThanAngled) {
   const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, 0.9, dir);
   const double angled = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}}, 16, 0.85, dir);
   EXPECT_GT(aligned, angled);
+}
+
+// The upright construction (fibers clipped by the box's sides, most ending
+// on the epimysium) loses force against the oblique one: measured 0.592 of
+// the bound at 16 fibers, against 0.930 (BuildEquivalentMTC README).
+TEST(Architectures, UprightAngledParallelepipedWeakerThanOblique) {
+  test::TempDir dir{"arch_upright"};
+  const double upright = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}, {"construction", "upright"}},
+                                       16, 0.55, dir);
+  EXPECT_LT(upright, 0.7 * 16 * kFmax);
 }
 
 TEST(Architectures, CylinderBuildsAndActivates) {
