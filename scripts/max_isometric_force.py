@@ -31,7 +31,7 @@ xml_scenarios/README.md).
 below 0.1 mN; at the paper's resolution the contact skin is one radius,
 3e-4 m): the relaxed column of xml_scenarios/README.md's paper-resolution
 table (aligned parallelepiped 165 s, pennate MTCs 2-4 minutes, angled
-parallelepiped 14 minutes on one core; the cylinder did not converge).
+parallelepiped 14 minutes, cylinder 48 minutes on one core).
 --construction upright builds the two angled equivalent MTCs upright (a
 right box / cylinder, the fibers clipped by its sides; BuildEquivalentMTC
 README).
