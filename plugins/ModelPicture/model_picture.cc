@@ -40,6 +40,7 @@ struct ModelPictureConfig {
   bool bonds = false;
   double sphere_scale = 0.0;    // drawn radius / radius; 0 = 1, or 0.35 with bonds
   std::vector<std::string> hide;  // materials not drawn
+  std::vector<std::string> bond_families;  // families whose bonds are drawn; empty: all
 };
 
 // a gnuplot double-quoted string
@@ -153,6 +154,7 @@ class ModelPicture final : public myodem::Plugin {
     config_.bonds = p.flag("bonds");
     config_.sphere_scale = p.non_negative("sphere_scale");
     config_.hide = split_names(p.text("hide"));
+    config_.bond_families = split_names(p.text("bond_families"));
   }
 
   void init(Context& ctx) override {
@@ -179,7 +181,17 @@ class ModelPicture final : public myodem::Plugin {
                             myodem::did_you_mean(name, names) + "; the materials are " + join(names));
       hidden_[static_cast<std::size_t>(it - names.begin())] = true;
     }
+    const std::vector<std::string> families = ctx.model.bond_family_names();
+    for (const std::string& name : config_.bond_families)
+      if (std::find(families.begin(), families.end(), name) == families.end())
+        throw myodem::Error("ModelPicture: attribute 'bond_families': no bond family '" + name + "'" +
+                            myodem::did_you_mean(name, families) + "; the families are " + join(families));
     if (config_.at_start) draw(ctx, pictures(ctx).front(), "start");
+  }
+
+  bool drawn_family(const std::string& name) const {
+    return config_.bond_families.empty() ||
+           std::find(config_.bond_families.begin(), config_.bond_families.end(), name) != config_.bond_families.end();
   }
 
   void finish(Context& ctx) override {
@@ -302,6 +314,7 @@ class ModelPicture final : public myodem::Plugin {
     for (const auto& name : families) {
       const myodem::BondFamily& family = model.find_bond_family(name);
       bond_count += family.size();
+      if (!drawn_family(name)) continue;
       for (std::size_t b = 0; b < family.size(); ++b)
         bonds_drawn += !is_hidden(s.material[family.first[b]]) && !is_hidden(s.material[family.second[b]]);
     }
@@ -330,6 +343,7 @@ class ModelPicture final : public myodem::Plugin {
       if (config_.bonds) {
         std::fputs("\n\n# block 1: bonds, one segment each: x y z (mm) of both ends\n", f.get());
         for (const auto& name : families) {
+          if (!drawn_family(name)) continue;
           const myodem::BondFamily& family = model.find_bond_family(name);
           for (std::size_t b = 0; b < family.size(); ++b) {
             const auto i = family.first[b], j = family.second[b];
@@ -489,6 +503,9 @@ myodem::PluginDescriptor descriptor() {
                          "drawn radius / element radius; 0: 1 (true size), 0.35 with bonds"),
       myodem::string_param("hide", "",
                            "comma-separated materials not to draw (e.g. epimysium, to show the fibers)"),
+      myodem::string_param("bond_families", "",
+                           "with bonds: comma-separated bond families whose bonds are drawn (e.g. fiber); "
+                           "empty: all"),
   };
   d.create = [](const Params& p) { return std::make_unique<ModelPicture>(p); };
   return d;

@@ -434,6 +434,22 @@ TEST_F(Outputs, ModelPictureHidesMaterialsByName) {
   EXPECT_EQ(script.find("tendon ("), std::string::npos) << script;
   EXPECT_NE(script.find("bonds (10)"), std::string::npos) << script;  // the fiber's, not the tendons'
 
+  // only the bonds of the families asked for
+  auto tendons = run("<Step label=\"build\"><BuildFiber fiber_springs=\"10\"/></Step>\n"
+                     "<ModelPicture file=\"tendons.png\" bonds=\"true\" bond_families=\"tendon\"/>\n"
+                     "<Step label=\"hold\" duration=\"1e-6\" time_step=\"2e-7\"/>\n",
+                     "families");
+  ASSERT_EQ(tendons.record().status, "completed") << tendons.record().message;
+  const std::string tendon_script = test::read_text(dir / "families" / "tendons.gp");
+  EXPECT_NE(tendon_script.find("bonds (2)"), std::string::npos) << tendon_script;  // one spring per tendon
+  auto no_family = run("<Step label=\"build\"><BuildFiber/></Step>\n"
+                       "<ModelPicture bonds=\"true\" bond_families=\"fibre\"/>\n"
+                       "<Step label=\"hold\" duration=\"1e-6\" time_step=\"2e-7\"/>\n",
+                       "no_family");
+  EXPECT_EQ(no_family.record().status, "failed");
+  EXPECT_NE(no_family.record().message.find("'bond_families': no bond family 'fibre'"), std::string::npos)
+      << no_family.record().message;
+
   auto bad = run("<Step label=\"build\"><BuildFiber/></Step>\n<ModelPicture hide=\"tendn\"/>\n"
                  "<Step label=\"hold\" duration=\"1e-6\" time_step=\"2e-7\"/>\n",
                  "bad");
