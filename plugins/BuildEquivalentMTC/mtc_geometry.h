@@ -197,9 +197,10 @@ inline double prism_min_distance(double s, double h, double sin_a, double cos_a)
   return best;
 }
 
-}  // namespace detail
-
-namespace detail {
+// lines of the sheath on a circle of radius `radius`, at least `s` apart
+inline int ring_count(double s, double radius) {
+  return std::max(3, static_cast<int>(std::floor(M_PI / std::asin(std::min(1.0, s / (2 * radius))))));
+}
 
 // The upright construction's lines (README.md, "Upright"). Fibers: the lines
 // of the lattice u = (i + o) s cos a along n, y = (j + o) s, elements 2r
@@ -208,9 +209,9 @@ namespace detail {
 // to the muscle (centres within r of the tendon planes, x within the
 // outermost fiber column of the z-section at that y); a line keeps at least
 // two elements. The phase leaves a gap of up to 2r cos a between a fiber's
-// end and the tendon plane, which its junction bonds span. Sheath: the lattice's lines one spacing outside in y
-// (prism), and vertical lines one spacing outside the fibers' x extent (or
-// radius, cylinder).
+// end and the tendon plane, which its junction bonds span. Sheath: the
+// lattice's lines one spacing outside in y (prism), and vertical lines one
+// spacing outside the fibers' x extent (or radius, cylinder).
 inline void plan_upright_lines(Plan& p, const std::vector<std::array<double, 2>>& grid, long long side) {
   const Config& c = p.config;
   const bool prism = c.shape == Shape::kParallelepiped;
@@ -292,7 +293,7 @@ inline void plan_upright_lines(Plan& p, const std::vector<std::array<double, 2>>
   } else {
     const double rs = rho + s;
     p.sheath_radius = rs;
-    const int count = std::max(3, static_cast<int>(std::floor(M_PI / std::asin(std::min(1.0, s / (2 * rs))))));
+    const int count = ring_count(s, rs);
     for (int k = 0; k < count; ++k) vertical(rs * std::cos(2 * M_PI * k / count), rs * std::sin(2 * M_PI * k / count));
   }
 }
@@ -341,17 +342,7 @@ inline Plan make_plan(const Config& c) {
   // -- fiber cross-section and radius
   std::vector<std::array<double, 2>> grid;  // fiber positions in units of the spacing
   long long side = 0;
-  if (upright && !prism) {
-    // the cylinder's z-section is a disc of area W^2: a disk grid of spacing
-    // W / sqrt(N), the fibers that cross the muscle's mid-height
-    grid = disk_grid(c.fibers);
-    if (grid.empty())
-      throw GeometryError("fibers", "the cylinder's fibers are a disk grid (whole shells of a square lattice): " +
-                                        std::to_string(c.fibers) + " is not realisable" +
-                                        detail::nearest_counts(disk_counts(2 * c.fibers + 16), c.fibers));
-    p.spacing = W / std::sqrt(double(c.fibers));
-    p.bundle_radius = W / std::sqrt(M_PI);
-  } else if (prism) {
+  if (prism) {
     side = static_cast<long long>(std::llround(std::sqrt(double(c.fibers))));
     if (side * side != c.fibers) {
       std::vector<long long> squares;
@@ -366,9 +357,12 @@ inline Plan make_plan(const Config& c) {
       throw GeometryError("fibers", "the cylinder's fibers are a disk grid (whole shells of a square lattice): " +
                                         std::to_string(c.fibers) + " is not realisable" +
                                         detail::nearest_counts(disk_counts(2 * c.fibers + 16), c.fibers));
-    // perpendicular section of area W^2 cos(a): the z-section has area W^2
-    p.spacing = W * std::sqrt(ca / double(c.fibers));
-    p.bundle_radius = W * std::sqrt(ca / M_PI);
+    // oblique: the grid is in the perpendicular section, of area W^2 cos(a)
+    // so that the z-section has area W^2; upright: in the z-section (a disc
+    // of area W^2), the fibers that cross the muscle's mid-height
+    const double section = upright ? 1.0 : ca;
+    p.spacing = W * std::sqrt(section / double(c.fibers));
+    p.bundle_radius = W * std::sqrt(section / M_PI);
   }
   const double s = p.spacing;
   auto prism_h = [&](double r) {
@@ -499,7 +493,7 @@ inline Plan make_plan(const Config& c) {
     if (c.epimysium) {
       const double rho = rho_max + s;
       p.sheath_radius = rho;
-      const int count = std::max(3, static_cast<int>(std::floor(M_PI / std::asin(std::min(1.0, s / (2 * rho))))));
+      const int count = detail::ring_count(s, rho);
       for (int k = 0; k < count; ++k) {
         const double phi = 2 * M_PI * k / count;
         add(rho * std::cos(phi), rho * std::sin(phi), false, 0);
@@ -572,9 +566,9 @@ inline Layout make_layout(const Plan& p) {
   std::vector<const Line*> fiber_lines;  // the line of out.fibers[k]
   for (std::size_t l = 0; l < p.lines.size(); ++l) {
     const Line& line = p.lines[l];
+    const double dx = line.vertical ? 0.0 : p.tx, dz = line.vertical ? 1.0 : p.tz;
     for (int m = 0; m <= line.springs; ++m) {
       const double mu = line.mu0 + m * line.h;
-      const double dx = line.vertical ? 0.0 : p.tx, dz = line.vertical ? 1.0 : p.tz;
       const std::uint32_t id = add(line.ax + mu * dx, line.ay, line.az + mu * dz,
                                    line.fiber ? Kind::kFiber : Kind::kSheath, static_cast<std::int32_t>(l));
       line_ids[l].push_back(id);

@@ -170,7 +170,8 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
   // widths along y (unaffected by the angle): square side, or the diameter
   // of equal area (cylinder: the bundle's perpendicular section is
   // W^2 cos(a), so that the z-section keeps W^2)
-  const double muscle_y = !cylinder ? kW : upright ? 2 * kW / std::sqrt(M_PI) : 2 * kW * std::sqrt(std::cos(theta) / M_PI);
+  const double section = upright ? 1.0 : std::cos(theta);  // cylinder: the fiber grid's section / W^2
+  const double muscle_y = cylinder ? 2 * kW * std::sqrt(section / M_PI) : kW;
   const double tendon_y = cylinder ? 2 * kWt / std::sqrt(M_PI) : kWt;
   EXPECT_NEAR(extent(s.y0, fibers) + 2 * r, muscle_y, 2 * r);
   EXPECT_NEAR(extent(s.y0, tendon) + 2 * r, tendon_y, 2 * r);
@@ -180,7 +181,7 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
     for (Index i : fibers)
       if (std::fabs(s.z0[i] - z_mid) <= 1.5 * r) slab.push_back(i);
     ASSERT_FALSE(slab.empty());
-    const double muscle_x = cylinder && !upright ? muscle_y / std::cos(theta) : cylinder ? muscle_y : kW;
+    const double muscle_x = cylinder ? muscle_y / section : kW;
     EXPECT_NEAR(extent(s.x0, slab) + 2 * r, muscle_x, 2 * r + 3 * r * std::tan(theta));
   }
   // the grips are the end layers
