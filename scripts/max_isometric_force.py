@@ -31,10 +31,13 @@ xml_scenarios/README.md).
 below 0.1 mN; at the paper's resolution the contact skin is one radius,
 3e-4 m): the relaxed column of xml_scenarios/README.md's paper-resolution
 table (aligned parallelepiped 165 s, pennate MTCs 2-4 minutes, angled
-parallelepiped 14 minutes, cylinder 48 minutes on one core).
---construction upright builds the two angled equivalent MTCs upright (a
-right box / cylinder, the fibers clipped by its sides; BuildEquivalentMTC
-README).
+parallelepiped 14 minutes, cylinder 4-6 minutes on one core).
+The angled equivalent MTCs are built as their scenarios build them by
+default: the parallelepiped oblique (sheared along the fibers, every fiber
+from tendon to tendon), the cylinder upright (along z, the fibers clipped
+by its sides, shorter at the surface); --construction oblique or upright
+builds both one way (BuildEquivalentMTC README; the oblique cylinder at
+the paper's resolution relaxes in 48 minutes).
 --set NAME=VALUE changes the protocol, e.g. --set ramp_duration=1.
 """
 import argparse
@@ -45,6 +48,7 @@ import os
 import shutil
 import subprocess
 import sys
+import xml.etree.ElementTree
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FMAX = 0.3  # N per fiber
@@ -62,14 +66,24 @@ RELAX = {"solver": "relax", "load_levels": "4", "force_tolerance": "1e-4", "stre
 MTC_SCENARIOS = ("mtc_parallelepiped_aligned.xml", "mtc_parallelepiped_angled.xml", "mtc_cylinder_angled.xml",
                  "pennate_mtc.xml")
 ANGLED = ("mtc_parallelepiped_angled.xml", "mtc_cylinder_angled.xml")
+
 # architecture, scenario, paper value (N), coarse overrides, paper fibers
 ARCHITECTURES = [
     ("1 fiber + tendons", "single_fiber_isometric.xml", 0.3, {"fiber_springs": None}, 1),
     ("parallelepiped, aligned", "mtc_parallelepiped_aligned.xml", 104.1, {"fibers": "16"}, 400),
     ("parallelepiped, 20 deg", "mtc_parallelepiped_angled.xml", 68.8, {"fibers": "16"}, 400),
-    ("cylinder, 20 deg", "mtc_cylinder_angled.xml", 37.3, {"fibers": "32"}, 400),
+    ("cylinder, 20 deg", "mtc_cylinder_angled.xml", 37.3, {"fibers": "16"}, 400),
 ]
 PENNATE_COARSE = {"fibers": "24", "element_radius": "1e-3", "aponeurosis_layers": "1", "finger_length": "1"}
+
+
+def default_param(scenario, name):
+    """The default value of a scenario's <Param name=...>."""
+    root = xml.etree.ElementTree.parse(os.path.join(ROOT, "xml_scenarios", scenario)).getroot()
+    for param in root.iter("Param"):
+        if param.get("name") == name:
+            return param.get("value")
+    sys.exit(f"{scenario}: no Param '{name}'")
 
 
 def run_one(myodem, scenario, overrides, folder):
@@ -95,8 +109,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "runs", "max_isometric_force"))
     ap.add_argument("--protocol", choices=["fast", "relax"], default="fast",
                     help="fast: the dynamic protocol above; relax: dynamic relaxation to static equilibrium")
-    ap.add_argument("--construction", choices=["oblique", "upright"], default="oblique",
-                    help="how the angled equivalent MTCs are built (BuildEquivalentMTC README)")
+    ap.add_argument("--construction", choices=["default", "oblique", "upright"], default="default",
+                    help="how the angled equivalent MTCs are built: each scenario's default (parallelepiped "
+                         "oblique, cylinder upright) or both one way (BuildEquivalentMTC README)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--force", action="store_true", help="replace --out if it exists")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
@@ -125,7 +140,7 @@ def main():
                 timing["contact_skin"] = "3e-4"
         else:
             timing = dict(COARSE_TIMING) if args.resolution == "coarse" else dict(PAPER_TIMING)
-        if scenario in ANGLED:
+        if scenario in ANGLED and args.construction != "default":
             timing["construction"] = args.construction
         return timing
 
@@ -136,8 +151,8 @@ def main():
             overrides.update(coarse)
         fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
         overrides.update(extra)
-        if scenario in ANGLED and args.construction == "upright":
-            name += ", upright"
+        if scenario in ANGLED:
+            name += ", " + overrides.get("construction", default_param(scenario, "construction"))
         jobs.append((name, scenario, paper, overrides, fibers))
     for angle in [a for a in args.angles.split(",") if a]:
         overrides = protocol("pennate_mtc.xml")
@@ -191,7 +206,7 @@ def main():
             f.write(f"\"{name}\" {ours} {theirs}\n")
     # the protocol changes (--set) in the title, so the chart says what it shows
     changes = ([f"protocol={args.protocol}"] if args.protocol != "fast" else []) + \
-              ([f"construction={args.construction}"] if args.construction != "oblique" else []) + \
+              ([f"construction={args.construction}"] if args.construction != "default" else []) + \
               [f"{k}={v}" for k, v in extra.items()]
     label = ("\\n" + " ".join(changes)) if changes else ""
     script = os.path.join(args.out, "max_isometric_force.gp")

@@ -14,7 +14,7 @@
   <Param name="construction" value="oblique" doc="oblique (the shape sheared along the fibers, every fiber from tendon to tendon) or upright (the shape along z, the fibers a tilted lattice clipped by it: most end on the epimysium of the sides); xml_scenarios/README.md"/>
   <Param name="fibers" value="400" unit="1" doc="number of fibers (400 in the paper)"/>
   <Param name="element_radius" value="0" unit="m" doc="sphere radius (0: half the fiber spacing)"/>
-  <Param name="title" value="Parallelepiped, fibers at ${angle} deg" doc="plot title"/>
+  <Param name="title" value="Parallelepiped, fibers at ${angle} deg (${construction})" doc="plot title"/>
   <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>
   <Param name="alpha_max" value="1" unit="1" doc="activation level"/>
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>

@@ -3,11 +3,12 @@
 // of scripts/max_isometric_force.py: masses scaled to 3 us, 100 ms ramp and
 // settles, net forces below 10 mN at the end), and gives a maximal
 // isometric force between a measured fraction of the ideal bound fibers x
-// Fmax and the bound; the aligned parallelepiped is stronger than the
-// angled one (oblique or upright), and the pennate MTC's force falls from
-// 20 to 30 to 40 degrees. The orderings that do not hold yet (cylinder < angled
-// parallelepiped; 10 > 20 degrees) and the paper's values are not
-// asserted (xml_scenarios/README.md).
+// Fmax and the bound. Figure 8a's ordering, with 16 fibers in each
+// equivalent MTC: 1 fiber < cylinder < angled parallelepiped < aligned
+// parallelepiped < 16 x Fmax; the upright angled parallelepiped is weaker
+// than the oblique one; the pennate MTC's force falls from 20 to 30 to 40
+// degrees. The ordering that does not hold yet (10 > 20 degrees) and the
+// paper's values are not asserted (xml_scenarios/README.md).
 #include <gtest/gtest.h>
 
 #include "test_support.h"
@@ -37,11 +38,21 @@ double max_isometric(const std::string& scenario, std::map<std::string, std::str
   return force;
 }
 
-TEST(Architectures, ParallelepipedsAlignedStrongerThanAngled) {
+// measured fractions of the bound (xml_scenarios/README.md): 1 fiber 1.000,
+// cylinder (upright) 0.724, angled parallelepiped (oblique) 0.930, aligned
+// 0.979
+TEST(Architectures, Figure8aOrderingHolds) {
   test::TempDir dir{"arch"};
-  const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, 0.9, dir);
+  const double one = max_isometric("single_fiber_isometric.xml", {}, 1, 0.99, dir);
+  const double cylinder = max_isometric("mtc_cylinder_angled.xml", {{"fibers", "16"}}, 16, 0.65, dir);
   const double angled = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}}, 16, 0.85, dir);
-  EXPECT_GT(aligned, angled);
+  const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, 0.9, dir);
+  EXPECT_LT(one, cylinder);
+  EXPECT_LT(cylinder, angled);
+  EXPECT_LT(angled, aligned);
+  EXPECT_LT(aligned, 16 * kFmax);
+  // not only ordered: the cylinder loses a clear part of the angled box's force
+  EXPECT_LT(cylinder, 0.85 * angled);
 }
 
 // The upright construction (fibers clipped by the box's sides, most ending
@@ -54,9 +65,12 @@ TEST(Architectures, UprightAngledParallelepipedWeakerThanOblique) {
   EXPECT_LT(upright, 0.7 * 16 * kFmax);
 }
 
-TEST(Architectures, CylinderBuildsAndActivates) {
+// the cylinder's other reading, oblique (a cylinder along the fibers, every
+// fiber from tendon to tendon): as strong as the oblique box at this
+// resolution (measured 0.930 at 32 fibers)
+TEST(Architectures, ObliqueCylinderBuildsAndActivates) {
   test::TempDir dir{"cylinder"};
-  max_isometric("mtc_cylinder_angled.xml", {{"fibers", "32"}}, 32, 0.85, dir);
+  max_isometric("mtc_cylinder_angled.xml", {{"fibers", "32"}, {"construction", "oblique"}}, 32, 0.85, dir);
 }
 
 TEST(Architectures, PennateForceFallsFrom20To40Degrees) {
