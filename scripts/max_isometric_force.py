@@ -31,7 +31,7 @@ xml_scenarios/README.md).
 below 0.1 mN; at the paper's resolution the contact skin is one radius,
 3e-4 m): the relaxed column of xml_scenarios/README.md's paper-resolution
 table (aligned parallelepiped 165 s, pennate MTCs 2-4 minutes, angled
-parallelepiped 14 minutes, cylinder 4-6 minutes on one core).
+parallelepiped 14 minutes, cylinder 2-4 minutes on one core).
 The angled equivalent MTCs are built as their scenarios build them by
 default: the parallelepiped oblique (sheared along the fibers, every fiber
 from tendon to tendon), the cylinder upright (along z, the fibers clipped
