@@ -402,11 +402,9 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
         evaluate_forces(lists);
         if (it % kMassRefresh == 0) refresh_masses();
         double largest2 = 0.0, num = 0.0, den = 0.0;
-        Index worst = 0;
+        auto force2 = [&s](Index i) { return s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i]; };
         for (Index i : free_elements) {
-          const double f2 = s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i];
-          if (f2 > largest2) worst = i;
-          largest2 = std::max(largest2, f2);
+          largest2 = std::max(largest2, force2(i));
           if (it > 0) {
             // the last increment dx = v dt and the force change it caused
             const double dx = s.vx[i] * kStep, dy = s.vy[i] * kStep, dz = s.vz[i] * kStep;
@@ -426,12 +424,18 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
         // a negative quotient (the path crosses a region of negative
         // curvature): keep the last damping
         if (den > 0 && num > 0) damping = std::min(2.0 * std::sqrt(num / den) / kStep, kMaxDamping / kStep);
-        if (trace && it % trace_every == 0)
+        if (trace && it % trace_every == 0) {
+          // the element of the largest residual, looked for only when traced
+          const Index worst = free_elements.empty()
+                                  ? 0
+                                  : *std::max_element(free_elements.begin(), free_elements.end(),
+                                                      [&](Index a, Index b) { return force2(a) < force2(b); });
           std::fprintf(stderr,
                        "relax level %d it %lld max|f| %.3e N on element %lld at (%.4g, %.4g, %.4g) m, damping %.3e, "
                        "%llu contact refreshes so far\n",
                        level, it, largest, static_cast<long long>(worst), s.px[worst], s.py[worst], s.pz[worst],
                        damping, static_cast<unsigned long long>(contacts_.refreshes()));
+        }
         integrate_symplectic_euler(s, kStep, damping, lists.prescribed, context_.threads);
         ++iterations;
         ++context_.step;
