@@ -174,19 +174,22 @@ class ModelPicture final : public myodem::Plugin {
     std::vector<std::string> names;
     for (const auto& m : ctx.model.materials()) names.push_back(m.name);
     hidden_.assign(names.size(), false);
-    for (const std::string& name : config_.hide) {
-      const auto it = std::find(names.begin(), names.end(), name);
-      if (it == names.end())
-        throw myodem::Error("ModelPicture: attribute 'hide': no material '" + name + "'" +
-                            myodem::did_you_mean(name, names) + "; the materials are " + join(names));
-      hidden_[static_cast<std::size_t>(it - names.begin())] = true;
-    }
+    for (const std::string& name : config_.hide)
+      hidden_[index_of("hide", "material", "materials", name, names)] = true;
     const std::vector<std::string> families = ctx.model.bond_family_names();
-    for (const std::string& name : config_.bond_families)
-      if (std::find(families.begin(), families.end(), name) == families.end())
-        throw myodem::Error("ModelPicture: attribute 'bond_families': no bond family '" + name + "'" +
-                            myodem::did_you_mean(name, families) + "; the families are " + join(families));
+    for (const std::string& name : config_.bond_families) index_of("bond_families", "bond family", "families", name, families);
     if (config_.at_start) draw(ctx, pictures(ctx).front(), "start");
+  }
+
+  // the position of `name` in `names`, or an error naming the attribute,
+  // with a suggestion and the names there are
+  static std::size_t index_of(const std::string& attribute, const std::string& what, const std::string& whats,
+                              const std::string& name, const std::vector<std::string>& names) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    if (it == names.end())
+      throw myodem::Error("ModelPicture: attribute '" + attribute + "': no " + what + " '" + name + "'" +
+                          myodem::did_you_mean(name, names) + "; the " + whats + " are " + join(names));
+    return static_cast<std::size_t>(it - names.begin());
   }
 
   bool drawn_family(const std::string& name) const {
