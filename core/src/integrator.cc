@@ -2,13 +2,24 @@
 #include "integrator.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 namespace myodem {
 
 namespace {
 // elements below which threads cost more than they save
 constexpr std::size_t kParallelMinimum = 4096;
+
+// all bits set if flag != 0: the mask of select_bits
+inline std::uint64_t all_ones_if(std::uint8_t flag) { return -static_cast<std::uint64_t>(flag != 0); }
+// `when_set` where mask is all ones, `otherwise` where it is zero, bit for
+// bit: GCC 12 vectorises this blend, not a ?: on doubles in the loop
+inline double select_bits(std::uint64_t mask, double when_set, double otherwise) {
+  return std::bit_cast<double>((std::bit_cast<std::uint64_t>(when_set) & mask) |
+                               (std::bit_cast<std::uint64_t>(otherwise) & ~mask));
+}
 }  // namespace
 
 void clear_forces(State& s, int threads) {
@@ -26,25 +37,10 @@ void clear_forces(State& s, int threads) {
   std::fill(s.fz.begin(), s.fz.end(), 0.0);
 }
 
-void integrate_symplectic_euler(State& s, double dt, double damping,
-                                const std::vector<Index>& prescribed, int threads) {
+void integrate_symplectic_euler(State& s, double dt, double damping, int threads) {
   const std::size_t n = s.size();
   const double keep = (1.0 - 0.5 * damping * dt) / (1.0 + 0.5 * damping * dt);
   const double gain = dt / (1.0 + 0.5 * damping * dt);
-  // prescribed elements: remember their state, overwrite after the loop
-  // (keeps the main loop branch-free)
-  struct Saved {
-    Index i;
-    double x, y, z, vx, vy, vz;
-  };
-  // reused from step to step: no allocation on the hot path
-  static thread_local std::vector<Saved> saved_buffer;
-  if (saved_buffer.size() < prescribed.size()) saved_buffer.resize(prescribed.size());
-  Saved* saved = saved_buffer.data();
-  for (std::size_t k = 0; k < prescribed.size(); ++k) {
-    const Index i = prescribed[k];
-    saved[k] = {i, s.px[i], s.py[i], s.pz[i], s.vx[i], s.vy[i], s.vz[i]};
-  }
   double* __restrict px = s.px.data();
   double* __restrict py = s.py.data();
   double* __restrict pz = s.pz.data();
@@ -55,15 +51,25 @@ void integrate_symplectic_euler(State& s, double dt, double damping,
   const double* __restrict fy = s.fy.data();
   const double* __restrict fz = s.fz.data();
   const double* __restrict inv_mass = s.inv_mass.data();
+  const std::uint8_t* __restrict prescribed = s.prescribed.data();
   const long long count = static_cast<long long>(n);
+  // a prescribed element keeps the velocity its constraint set: a select,
+  // not a branch, and not a serial save and restore around the loop (with
+  // threads, a serial pass over prescribed elements scattered through the
+  // arrays, e.g. a Morton-numbered layer, moves their cache lines from core
+  // to core every step: bench/README.md, "Threads inside a run")
   auto advance = [=](long long i) __attribute__((always_inline)) {
     const double a = gain * inv_mass[i];
-    vx[i] = keep * vx[i] + a * fx[i];
-    vy[i] = keep * vy[i] + a * fy[i];
-    vz[i] = keep * vz[i] + a * fz[i];
-    px[i] += dt * vx[i];
-    py[i] += dt * vy[i];
-    pz[i] += dt * vz[i];
+    const std::uint64_t fixed = all_ones_if(prescribed[i]);
+    const double wx = select_bits(fixed, vx[i], keep * vx[i] + a * fx[i]);
+    const double wy = select_bits(fixed, vy[i], keep * vy[i] + a * fy[i]);
+    const double wz = select_bits(fixed, vz[i], keep * vz[i] + a * fz[i]);
+    vx[i] = wx;
+    vy[i] = wy;
+    vz[i] = wz;
+    px[i] += dt * wx;
+    py[i] += dt * wy;
+    pz[i] += dt * wz;
   };
   // the serial loop stays outside OpenMP: even a team of one costs about a
   // microsecond a step, ten times a small model's whole step
@@ -72,15 +78,6 @@ void integrate_symplectic_euler(State& s, double dt, double damping,
     for (long long i = 0; i < count; ++i) advance(i);
   } else {
     for (long long i = 0; i < count; ++i) advance(i);
-  }
-  for (std::size_t k = 0; k < prescribed.size(); ++k) {
-    const Saved& p = saved[k];
-    vx[p.i] = p.vx;
-    vy[p.i] = p.vy;
-    vz[p.i] = p.vz;
-    px[p.i] = p.x + dt * p.vx;
-    py[p.i] = p.y + dt * p.vy;
-    pz[p.i] = p.z + dt * p.vz;
   }
 }
 

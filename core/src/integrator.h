@@ -11,13 +11,12 @@ namespace myodem {
 
 // Symplectic (semi-implicit) Euler with global viscous damping c (1/s):
 //   v <- ((1 - c dt/2) v + dt f/m) / (1 + c dt/2);   x <- x + dt v
-// (the damping term is centred, so any c*dt is stable). Elements listed in
-// `prescribed` are moved by x <- x + dt v with the velocity their constraint
-// set; their force and the damping are ignored.
+// (the damping term is centred, so any c*dt is stable). Prescribed elements
+// (state.prescribed[i] != 0) are moved by x <- x + dt v with the velocity
+// their constraint set; their force and the damping are ignored.
 // With threads > 1 the element loop is shared among them (OpenMP); the
 // result is the same bits whatever the number of threads.
-void integrate_symplectic_euler(State& state, double dt, double damping,
-                                const std::vector<Index>& prescribed, int threads = 1);
+void integrate_symplectic_euler(State& state, double dt, double damping, int threads = 1);
 
 // Sets every force to zero (threads as above).
 void clear_forces(State& state, int threads = 1);

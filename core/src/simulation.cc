@@ -308,7 +308,7 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
     lap(HostPhase::kForce);
     for (Plugin* p : lists.post) p->post_force(context_);
     lap(HostPhase::kPostForce);
-    integrate_symplectic_euler(s, dt, step.damping, lists.prescribed, context_.threads);
+    integrate_symplectic_euler(s, dt, step.damping, context_.threads);
     ++context_.step;
     // exact step ends, no drift from summing dt
     context_.time = t_start + step.duration * (static_cast<double>(n + 1) / static_cast<double>(nsteps));
@@ -436,7 +436,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
                        level, it, largest, static_cast<long long>(worst), s.px[worst], s.py[worst], s.pz[worst],
                        damping, static_cast<unsigned long long>(contacts_.refreshes()));
         }
-        integrate_symplectic_euler(s, kStep, damping, lists.prescribed, context_.threads);
+        integrate_symplectic_euler(s, kStep, damping, context_.threads);
         ++iterations;
         ++context_.step;
       }
