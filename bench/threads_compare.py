@@ -4,8 +4,9 @@
 Runs xml_scenarios/bench_lattice.xml (the benchmark lattice pulled in
 tension through the whole host pipeline: BondSpring, IsometricHold,
 ForceSensor, integration) with --threads 1 and --threads N alternately and
-prints, for each pair, the wall time of the time loop (run.json: the 'pull'
-step) and the ratio; then the median.
+prints, for each pair, the time of the time loop (run.json, --profile: the
+per-step phases, not the plugins' one-off init) and the ratio; then the
+median.
 
   python3 bench/threads_compare.py --build build --nx 40 --ny 40 --nz 25 --steps 1000 --pairs 5
 """
@@ -18,16 +19,23 @@ import sys
 import tempfile
 
 
+LOOP_PHASES = ("begin_step", "clear_forces", "contacts", "pre_force", "force", "post_force", "integrate",
+               "end_of_step", "checks")
+
+
 def run(build, args, threads, folder):
+    """Seconds of the time loop: the per-step phases of --profile (every step
+    timed), i.e. the 'pull' step without its plugins' one-off init (packing
+    and sorting the springs, which is serial and differs with the threads)."""
     cmd = [os.path.join(build, "bin", "myodem"), "run", "xml_scenarios/bench_lattice.xml", "--quiet",
-           "--force", "--out", folder, "--threads", str(threads),
+           "--force", "--out", folder, "--threads", str(threads), "--profile",
            "--set", f"nx={args.nx}", "--set", f"ny={args.ny}", "--set", f"nz={args.nz}",
-           "--set", f"steps={args.steps}"]
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+           "--set", f"steps={args.steps}", "--set", f"renumber={args.renumber}"]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     with open(os.path.join(folder, "run.json")) as f:
         j = json.load(f)
-    step = j["steps"][-1]
-    return step["wall_seconds"], j["model"]["elements"], j["model"]["bonds"]
+    phases = j["timings"]["phase_seconds"]
+    return sum(phases[p] for p in LOOP_PHASES), j["model"]["elements"], j["model"]["bonds"]
 
 
 def main():
@@ -39,10 +47,12 @@ def main():
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--pairs", type=int, default=5)
+    ap.add_argument("--renumber", choices=["none", "morton"], default="morton",
+                    help="element order of the lattice (BuildLattice renumber=)")
     args = ap.parse_args()
     ratios = []
     with tempfile.TemporaryDirectory() as tmp:
-        print(f"lattice {args.nx}x{args.ny}x{args.nz}, {args.steps} steps, 1 vs {args.threads} threads, {args.pairs} pairs")
+        print(f"lattice {args.nx}x{args.ny}x{args.nz} ({args.renumber} order), {args.steps} steps, 1 vs {args.threads} threads, {args.pairs} pairs")
         print("pair   1 thread (s)   %d threads (s)   speed-up" % args.threads)
         for p in range(args.pairs):
             one, n, nb = run(args.build, args, 1, os.path.join(tmp, "one"))

@@ -245,6 +245,7 @@ class PackedSprings {
     auto range_of = [&](Index e) {
       return std::min(tasks_ - 1, static_cast<std::size_t>(e) * tasks_ / n_);
     };
+    if (tasks_ > 1) gather_halos(first, second, range_of);
     // bonds of each task, sorted by first element (own end first)
     struct List {
       std::vector<Index> first, second;
@@ -294,6 +295,40 @@ class PackedSprings {
   }
 
   std::size_t tasks() const { return tasks_; }
+
+ private:
+  // Within each task's range, the halo elements (those a bond of another
+  // range reads) are moved after the others, keeping their order: the
+  // other task's reads then touch few cache lines of this range (2 records
+  // a line), each of which moves between the cores twice a step (this
+  // task's pack writes it, the other's bonds read it). A Morton-numbered
+  // lattice scatters its halo over ~30% more lines than the natural order
+  // otherwise (bench/README.md, "Threads inside a run").
+  template <class RangeOf>
+  void gather_halos(std::vector<Index>& first, std::vector<Index>& second, const RangeOf& range_of) {
+    std::vector<std::uint8_t> halo(n_, 0);
+    for (std::size_t b = 0; b < first.size(); ++b)
+      if (range_of(first[b]) != range_of(second[b])) halo[first[b]] = halo[second[b]] = 1;
+    std::vector<Index> slot(n_);
+    std::vector<Index> order;  // new slot -> old slot
+    order.reserve(n_);
+    for (std::size_t t = 0; t < tasks_; ++t)
+      for (int pass = 0; pass < 2; ++pass)
+        for (std::size_t e = range_begin_[t]; e < range_begin_[t + 1]; ++e)
+          if (halo[e] == pass) order.push_back(static_cast<Index>(e));
+    std::vector<Index> global(n_);
+    for (std::size_t k = 0; k < n_; ++k) {
+      slot[order[k]] = static_cast<Index>(k);
+      global[k] = global_[order[k]];
+    }
+    global_ = std::move(global);
+    for (std::size_t b = 0; b < first.size(); ++b) {
+      first[b] = slot[first[b]];
+      second[b] = slot[second[b]];
+    }
+  }
+
+ public:
   std::size_t bond_slots() const {
     std::size_t s = 0;
     for (std::size_t t = 0; t < tasks_; ++t) s += 4 * (both_[t].size() + one_[t].size());
