@@ -47,7 +47,7 @@ def main():
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--pairs", type=int, default=5)
-    ap.add_argument("--renumber", choices=["none", "morton"], default="morton",
+    ap.add_argument("--renumber", choices=["none", "morton"], default="none",
                     help="element order of the lattice (BuildLattice renumber=)")
     args = ap.parse_args()
     ratios = []

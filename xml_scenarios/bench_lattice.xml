@@ -10,7 +10,7 @@
   <Param name="nx" value="25" unit="1" doc="elements along x"/>
   <Param name="ny" value="20" unit="1" doc="elements along y"/>
   <Param name="nz" value="20" unit="1" doc="elements along z"/>
-  <Param name="renumber" value="morton" doc="element order: none or morton"/>
+  <Param name="renumber" value="none" doc="element order: none (natural, BuildLattice's default) or morton"/>
   <Param name="steps" value="2000" unit="1" doc="time steps to run"/>
   <Param name="damping" value="100" unit="1/s" doc="global viscous damping"/>
 

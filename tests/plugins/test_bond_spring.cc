@@ -153,21 +153,38 @@ namespace {
 // threaded BondSpring (bonds split by element ranges, crossing bonds after)
 // and integrator give the same answer up to rounding, and 2 threads twice
 // give the same bits.
+// Both element orders: natural, and Morton (whose halo elements, packed
+// after the others of their range, are scattered in the model's order, as
+// are the held layers the integrator keeps inside its threaded loop).
 TEST(BondSpringThreads, TwoThreadsMatchOneAndAreDeterministic) {
-  test::TempDir dir{"threads"};
-  const std::map<std::string, std::string> small = {{"nx", "16"}, {"ny", "16"}, {"nz", "20"}, {"steps", "300"}};
-  auto one = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / "one", 1);
-  auto two = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / "two", 2);
-  auto again = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / "again", 2);
-  ASSERT_EQ(one.record().status, "completed");
-  ASSERT_EQ(two.record().status, "completed");
-  const double f1 = one.final("pull", "hold.reaction"), f2 = two.final("pull", "hold.reaction");
-  ASSERT_GT(std::fabs(f1), 0.0);
-  EXPECT_NEAR(f2, f1, 1e-9 * std::fabs(f1));
-  EXPECT_EQ(test::read_text(dir / "two" / "force.csv"), test::read_text(dir / "again" / "force.csv"));
-  const State& a = one.model().state();
-  const State& b = two.model().state();
-  for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a.pz[i], b.pz[i], 1e-12);
+  for (const char* order : {"none", "morton"}) {
+    SCOPED_TRACE(order);
+    test::TempDir dir{std::string("threads_") + order};
+    const std::map<std::string, std::string> small = {
+        {"nx", "16"}, {"ny", "16"}, {"nz", "20"}, {"steps", "300"}, {"renumber", order}};
+    auto one = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / "one", 1);
+    auto two = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / "two", 2);
+    auto again = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / "again", 2);
+    ASSERT_EQ(one.record().status, "completed");
+    ASSERT_EQ(two.record().status, "completed");
+    const double f1 = one.final("pull", "hold.reaction"), f2 = two.final("pull", "hold.reaction");
+    ASSERT_GT(std::fabs(f1), 0.0);
+    EXPECT_NEAR(f2, f1, 1e-9 * std::fabs(f1));
+    EXPECT_EQ(test::read_text(dir / "two" / "force.csv"), test::read_text(dir / "again" / "force.csv"));
+    const State& a = one.model().state();
+    const State& b = two.model().state();
+    for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a.pz[i], b.pz[i], 1e-12);
+    // the held layers moved exactly as the hold prescribed (the integrator
+    // keeps their velocity inside its threaded loop): the bottom layer
+    // where it was built, the top one by the imposed displacement
+    for (test::Run* r : {&one, &two}) {
+      const State& s = r->model().state();
+      const double moved = r->final("pull", "hold.displacement");
+      ASSERT_GT(moved, 0.0);
+      for (Index i : r->model().set("bottom")) EXPECT_EQ(s.pz[i], 0.0);
+      for (Index i : r->model().set("top")) EXPECT_NEAR(s.pz[i], 19e-3 + moved, 1e-15);
+    }
+  }
 }
 
 }  // namespace
