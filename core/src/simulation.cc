@@ -214,7 +214,22 @@ Simulation::PhaseLists Simulation::prepare_step(const StepSpec& step) {
     const PhaseMask m = instance.descriptor->phases;
     if (m & kBeginStep) lists.begin.push_back(instance.plugin.get());
     if (m & kPreForce) lists.pre.push_back(instance.plugin.get());
-    if (m & kForce) lists.force.push_back(instance.plugin.get());
+    if (m & kForce) {
+      lists.force.push_back(instance.plugin.get());
+      // "<BondSpring family=\"fiber\"> (line 43)": the attribute that tells
+      // two instances of a plugin apart, where it has one
+      std::string label = "<" + instance.name();
+      for (const char* key : {"family", "name", "set"})
+        if (instance.params.values().count(key) && instance.params.given(key)) {
+          label += std::string(" ") + key + "=\"" + instance.params.text(key) + "\"";
+          break;
+        }
+      label += "> (line " + std::to_string(instance.line) + ")";
+      auto& rows = record_.force_seconds_by_plugin;
+      auto row = std::find_if(rows.begin(), rows.end(), [&](const auto& r) { return r.first == label; });
+      if (row == rows.end()) row = rows.insert(rows.end(), {label, 0.0});
+      lists.force_timing.push_back(static_cast<std::size_t>(row - rows.begin()));
+    }
     if (m & kPostForce) lists.post.push_back(instance.plugin.get());
     if (m & kEndOfStep) lists.end.push_back(instance.plugin.get());
   }
@@ -304,7 +319,19 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
     lap(HostPhase::kContacts);
     for (Plugin* p : lists.pre) p->pre_force(context_);
     lap(HostPhase::kPreForce);
-    for (Plugin* p : lists.force) p->force(context_);
+    if (timed) {
+      // each force plugin on its own clock (the phase's total stays the lap)
+      auto& rows = record_.force_seconds_by_plugin;
+      auto t = Clock::now();
+      for (std::size_t k = 0; k < lists.force.size(); ++k) {
+        lists.force[k]->force(context_);
+        const auto now = Clock::now();
+        rows[lists.force_timing[k]].second += std::chrono::duration<double>(now - t).count() * sample_every;
+        t = now;
+      }
+    } else {
+      for (Plugin* p : lists.force) p->force(context_);
+    }
     lap(HostPhase::kForce);
     for (Plugin* p : lists.post) p->post_force(context_);
     lap(HostPhase::kPostForce);
@@ -789,6 +816,14 @@ std::string Simulation::profile_table() const {
                 static_cast<unsigned long long>(record_.ode_collide_calls),
                 static_cast<unsigned long long>(record_.contact_refreshes));
   out << line;
+  const double force = record_.phase_seconds[static_cast<int>(HostPhase::kForce)];
+  if (!record_.force_seconds_by_plugin.empty() && force > 0) {
+    out << "force, by plugin (time steps):\n";
+    for (const auto& [label, v] : record_.force_seconds_by_plugin) {
+      std::snprintf(line, sizeof line, "  %-48s %9.4f   %6.2f%% of force\n", label.c_str(), v, 100.0 * v / force);
+      out << line;
+    }
+  }
   if (record_.timing_sample_every > 1)
     out << "(time steps timed 1 in " << record_.timing_sample_every << "; --profile times all)\n";
   return out.str();

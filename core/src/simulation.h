@@ -62,6 +62,9 @@ struct RunRecord {
   long long failed_element = -1;
   std::vector<StepRecord> steps;
   std::array<double, static_cast<int>(HostPhase::kCount)> phase_seconds{};
+  // the force phase of the time steps, by plugin: "<Name> (line N)" and its
+  // seconds (timed on the same steps as the phases), in document order
+  std::vector<std::pair<std::string, double>> force_seconds_by_plugin;
   int timing_sample_every = 1;  // phases were timed on 1 step in this many
   std::uint64_t total_steps = 0;
   double wall_seconds = 0;
@@ -104,6 +107,7 @@ class Simulation {
  private:
   struct PhaseLists {
     std::vector<Plugin*> begin, pre, force, post, end;
+    std::vector<std::size_t> force_timing;  // per force plugin: its row of force_seconds_by_plugin
     std::vector<Index> prescribed;
     double dt = 0;  // the step's (auto) time step before rounding to the duration
   };

@@ -5,6 +5,8 @@
 #include <libxml/xmlerror.h>
 #include <libxml/xmlschemas.h>
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -49,6 +51,32 @@ TEST(Cli, PluginsListsEveryBuiltinWithASummary) {
   EXPECT_GE(lines.size(), kBuiltins.size());
   // the test plugins are not on the default search path
   EXPECT_EQ(output.find("ConstantForce"), std::string::npos) << output;
+}
+
+// --profile: the phases, then the force phase split by plugin, each plugin
+// named by its element, the attribute telling instances apart and its line;
+// run.json holds the same split, which adds up to the force phase.
+TEST(Cli, ProfileSplitsTheForcePhaseByPlugin) {
+  test::TempDir tmp("profile");
+  const fs::path out = tmp / "run";
+  std::string output;
+  ASSERT_EQ(test::run_myodem("run '" + test::scenario("bench_lattice.xml").string() + "' --out '" + out.string() +
+                                 "' --quiet --profile --set nx=6 --set ny=6 --set nz=6 --set steps=200",
+                             &output),
+            0)
+      << output;
+  EXPECT_NE(output.find("force, by plugin (time steps):"), std::string::npos) << output;
+  EXPECT_NE(output.find("<BondSpring family=\"lattice\"> (line 20)"), std::string::npos) << output;
+  const auto json = nlohmann::json::parse(test::read_text(out / "run.json"));
+  const auto& timings = json["timings"];
+  ASSERT_TRUE(timings["force_seconds_by_plugin"].is_array()) << timings.dump(2);
+  ASSERT_EQ(timings["force_seconds_by_plugin"].size(), 1u) << timings.dump(2);
+  const auto& row = timings["force_seconds_by_plugin"][0];
+  EXPECT_EQ(row["plugin"], "<BondSpring family=\"lattice\"> (line 20)");
+  const double plugin = row["seconds"].get<double>(), phase = timings["phase_seconds"]["force"].get<double>();
+  EXPECT_GT(plugin, 0.0);
+  EXPECT_LE(plugin, phase);
+  EXPECT_GT(plugin, 0.5 * phase);  // the clock reads between plugins are the rest
 }
 
 TEST(Cli, DescribeBondSpring) {
