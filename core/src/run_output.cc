@@ -116,9 +116,10 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
   phases["timed_one_step_in"] = record.timing_sample_every;
   for (int p = 0; p < static_cast<int>(HostPhase::kCount); ++p)
     phases["phase_seconds"][host_phase_name(static_cast<HostPhase>(p))] = number(record.phase_seconds[p]);
-  phases["force_seconds_by_plugin"] = nlohmann::ordered_json::array();
-  for (const auto& [label, seconds] : record.force_seconds_by_plugin)
-    phases["force_seconds_by_plugin"].push_back({{"plugin", label}, {"seconds", number(seconds)}});
+  phases["plugin_seconds"] = nlohmann::ordered_json::array();
+  for (const auto& row : record.plugin_seconds)
+    phases["plugin_seconds"].push_back(
+        {{"phase", host_phase_name(row.phase)}, {"plugin", row.plugin}, {"seconds", number(row.seconds)}});
   j["contacts"] = {{"ode_collide_calls", record.ode_collide_calls},
                    {"refreshes", record.contact_refreshes},
                    {"candidates", record.contact_candidates},

@@ -212,26 +212,29 @@ Simulation::PhaseLists Simulation::prepare_step(const StepSpec& step) {
       seconds[static_cast<int>(HostPhase::kInit)] += std::chrono::duration<double>(Clock::now() - t0).count();
     }
     const PhaseMask m = instance.descriptor->phases;
-    if (m & kBeginStep) lists.begin.push_back(instance.plugin.get());
-    if (m & kPreForce) lists.pre.push_back(instance.plugin.get());
-    if (m & kForce) {
-      lists.force.push_back(instance.plugin.get());
-      // "<BondSpring family=\"fiber\"> (line 43)": the attribute that tells
-      // two instances of a plugin apart, where it has one
-      std::string label = "<" + instance.name();
-      for (const char* key : {"family", "name", "set"})
-        if (instance.params.values().count(key) && instance.params.given(key)) {
-          label += std::string(" ") + key + "=\"" + instance.params.text(key) + "\"";
-          break;
-        }
-      label += "> (line " + std::to_string(instance.line) + ")";
-      auto& rows = record_.force_seconds_by_plugin;
-      auto row = std::find_if(rows.begin(), rows.end(), [&](const auto& r) { return r.first == label; });
-      if (row == rows.end()) row = rows.insert(rows.end(), {label, 0.0});
-      lists.force_timing.push_back(static_cast<std::size_t>(row - rows.begin()));
-    }
-    if (m & kPostForce) lists.post.push_back(instance.plugin.get());
-    if (m & kEndOfStep) lists.end.push_back(instance.plugin.get());
+    // "<BondSpring family=\"fiber\"> (line 43)": the attribute that tells
+    // two instances of a plugin apart, where it has one
+    std::string label = "<" + instance.name();
+    for (const char* key : {"family", "name", "set", "file"})
+      if (instance.params.values().count(key) && !instance.params.text(key).empty()) {
+        label += std::string(" ") + key + "=\"" + instance.params.text(key) + "\"";
+        break;
+      }
+    label += "> (line " + std::to_string(instance.line) + ")";
+    auto add = [&](PhaseMask bit, HostPhase phase, std::vector<Plugin*>& list, std::vector<std::size_t>& rows) {
+      if (!(m & bit)) return;
+      list.push_back(instance.plugin.get());
+      auto& all = record_.plugin_seconds;
+      auto row = std::find_if(all.begin(), all.end(),
+                              [&](const RunRecord::PluginSeconds& r) { return r.phase == phase && r.plugin == label; });
+      if (row == all.end()) row = all.insert(all.end(), {phase, label, 0.0});
+      rows.push_back(static_cast<std::size_t>(row - all.begin()));
+    };
+    add(kBeginStep, HostPhase::kBeginStep, lists.begin, lists.begin_rows);
+    add(kPreForce, HostPhase::kPreForce, lists.pre, lists.pre_rows);
+    add(kForce, HostPhase::kForce, lists.force, lists.force_rows);
+    add(kPostForce, HostPhase::kPostForce, lists.post, lists.post_rows);
+    add(kEndOfStep, HostPhase::kEndOfStep, lists.end, lists.end_rows);
   }
   const State& s = model_.state();
   for (std::size_t i = 0; i < s.size(); ++i)
@@ -311,36 +314,39 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
       seconds[static_cast<int>(phase)] += std::chrono::duration<double>(now - mark).count() * sample_every;
       mark = now;
     };
-    for (Plugin* p : lists.begin) p->begin_step(context_);
+    // a plugin phase: on a timed step each plugin on its own clock (the
+    // phase's total stays the lap)
+    auto call = [&](const std::vector<Plugin*>& list, const std::vector<std::size_t>& rows, auto method) {
+      if (!timed) {
+        for (Plugin* p : list) (p->*method)(context_);
+        return;
+      }
+      auto t = Clock::now();
+      for (std::size_t k = 0; k < list.size(); ++k) {
+        (list[k]->*method)(context_);
+        const auto now = Clock::now();
+        record_.plugin_seconds[rows[k]].seconds += std::chrono::duration<double>(now - t).count() * sample_every;
+        t = now;
+      }
+    };
+    call(lists.begin, lists.begin_rows, &Plugin::begin_step);
     lap(HostPhase::kBeginStep);
     clear_forces(s, context_.threads);
     lap(HostPhase::kClearForces);
     contacts_.update(model_);
     lap(HostPhase::kContacts);
-    for (Plugin* p : lists.pre) p->pre_force(context_);
+    call(lists.pre, lists.pre_rows, &Plugin::pre_force);
     lap(HostPhase::kPreForce);
-    if (timed) {
-      // each force plugin on its own clock (the phase's total stays the lap)
-      auto& rows = record_.force_seconds_by_plugin;
-      auto t = Clock::now();
-      for (std::size_t k = 0; k < lists.force.size(); ++k) {
-        lists.force[k]->force(context_);
-        const auto now = Clock::now();
-        rows[lists.force_timing[k]].second += std::chrono::duration<double>(now - t).count() * sample_every;
-        t = now;
-      }
-    } else {
-      for (Plugin* p : lists.force) p->force(context_);
-    }
+    call(lists.force, lists.force_rows, &Plugin::force);
     lap(HostPhase::kForce);
-    for (Plugin* p : lists.post) p->post_force(context_);
+    call(lists.post, lists.post_rows, &Plugin::post_force);
     lap(HostPhase::kPostForce);
     integrate_symplectic_euler(s, dt, step.damping, context_.threads);
     ++context_.step;
     // exact step ends, no drift from summing dt
     context_.time = t_start + step.duration * (static_cast<double>(n + 1) / static_cast<double>(nsteps));
     lap(HostPhase::kIntegrate);
-    for (Plugin* p : lists.end) p->end_of_step(context_);
+    call(lists.end, lists.end_rows, &Plugin::end_of_step);
     lap(HostPhase::kEndOfStep);
     // every check_every steps, at the last one, and early on at steps
     // 1, 2, 4, 8, ... (a far too large time step shows at once)
@@ -816,13 +822,21 @@ std::string Simulation::profile_table() const {
                 static_cast<unsigned long long>(record_.ode_collide_calls),
                 static_cast<unsigned long long>(record_.contact_refreshes));
   out << line;
-  const double force = record_.phase_seconds[static_cast<int>(HostPhase::kForce)];
-  if (!record_.force_seconds_by_plugin.empty() && force > 0) {
-    out << "force, by plugin (time steps):\n";
-    for (const auto& [label, v] : record_.force_seconds_by_plugin) {
-      std::snprintf(line, sizeof line, "  %-48s %9.4f   %6.2f%% of force\n", label.c_str(), v, 100.0 * v / force);
-      out << line;
-    }
+  if (!record_.plugin_seconds.empty()) {
+    out << "by plugin (time steps)\n";
+    for (int p = 0; p < static_cast<int>(HostPhase::kCount); ++p)
+      for (const auto& row : record_.plugin_seconds) {
+        if (static_cast<int>(row.phase) != p) continue;
+        const double phase = record_.phase_seconds[p];
+        char numbers[64];
+        std::snprintf(numbers, sizeof numbers, " %9.4f   %6.2f%% of the phase\n", row.seconds,
+                      phase > 0 ? 100.0 * row.seconds / phase : 0.0);
+        std::string name = row.plugin;
+        if (name.size() < 48) name.resize(48, ' ');
+        std::string phase_name = host_phase_name(row.phase);
+        phase_name.resize(12, ' ');
+        out << "  " << phase_name << ' ' << name << numbers;
+      }
   }
   if (record_.timing_sample_every > 1)
     out << "(time steps timed 1 in " << record_.timing_sample_every << "; --profile times all)\n";

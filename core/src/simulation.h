@@ -62,9 +62,15 @@ struct RunRecord {
   long long failed_element = -1;
   std::vector<StepRecord> steps;
   std::array<double, static_cast<int>(HostPhase::kCount)> phase_seconds{};
-  // the force phase of the time steps, by plugin: "<Name> (line N)" and its
-  // seconds (timed on the same steps as the phases), in document order
-  std::vector<std::pair<std::string, double>> force_seconds_by_plugin;
+  // the plugin phases of the time steps, by plugin: the phase, "<Name
+  // attribute=...> (line N)" and its seconds (timed on the same steps as the
+  // phases), by phase, then in document order
+  struct PluginSeconds {
+    HostPhase phase;
+    std::string plugin;
+    double seconds = 0;
+  };
+  std::vector<PluginSeconds> plugin_seconds;
   int timing_sample_every = 1;  // phases were timed on 1 step in this many
   std::uint64_t total_steps = 0;
   double wall_seconds = 0;
@@ -107,7 +113,8 @@ class Simulation {
  private:
   struct PhaseLists {
     std::vector<Plugin*> begin, pre, force, post, end;
-    std::vector<std::size_t> force_timing;  // per force plugin: its row of force_seconds_by_plugin
+    // per plugin of begin, pre, force, post, end: its row of plugin_seconds
+    std::vector<std::size_t> begin_rows, pre_rows, force_rows, post_rows, end_rows;
     std::vector<Index> prescribed;
     double dt = 0;  // the step's (auto) time step before rounding to the duration
   };

@@ -53,10 +53,10 @@ TEST(Cli, PluginsListsEveryBuiltinWithASummary) {
   EXPECT_EQ(output.find("ConstantForce"), std::string::npos) << output;
 }
 
-// --profile: the phases, then the force phase split by plugin, each plugin
-// named by its element, the attribute telling instances apart and its line;
-// run.json holds the same split, which adds up to the force phase.
-TEST(Cli, ProfileSplitsTheForcePhaseByPlugin) {
+// --profile: the phases, then each plugin phase split by plugin, each
+// plugin named by its element, the attribute telling instances apart and
+// its line; run.json holds the same split, which adds up to the phases.
+TEST(Cli, ProfileSplitsThePhasesByPlugin) {
   test::TempDir tmp("profile");
   const fs::path out = tmp / "run";
   std::string output;
@@ -65,18 +65,24 @@ TEST(Cli, ProfileSplitsTheForcePhaseByPlugin) {
                              &output),
             0)
       << output;
-  EXPECT_NE(output.find("force, by plugin (time steps):"), std::string::npos) << output;
-  EXPECT_NE(output.find("<BondSpring family=\"lattice\"> (line 20)"), std::string::npos) << output;
+  EXPECT_NE(output.find("by plugin (time steps)"), std::string::npos) << output;
+  EXPECT_NE(output.find("  force        <BondSpring family=\"lattice\"> (line 20)"), std::string::npos) << output;
+  EXPECT_NE(output.find("  post_force   <IsometricHold name=\"hold\"> (line 21)"), std::string::npos) << output;
+  EXPECT_NE(output.find("  end_of_step  <ForceSensor file=\"force.csv\"> (line 22)"), std::string::npos) << output;
   const auto json = nlohmann::json::parse(test::read_text(out / "run.json"));
   const auto& timings = json["timings"];
-  ASSERT_TRUE(timings["force_seconds_by_plugin"].is_array()) << timings.dump(2);
-  ASSERT_EQ(timings["force_seconds_by_plugin"].size(), 1u) << timings.dump(2);
-  const auto& row = timings["force_seconds_by_plugin"][0];
-  EXPECT_EQ(row["plugin"], "<BondSpring family=\"lattice\"> (line 20)");
-  const double plugin = row["seconds"].get<double>(), phase = timings["phase_seconds"]["force"].get<double>();
-  EXPECT_GT(plugin, 0.0);
-  EXPECT_LE(plugin, phase);
-  EXPECT_GT(plugin, 0.5 * phase);  // the clock reads between plugins are the rest
+  ASSERT_TRUE(timings["plugin_seconds"].is_array()) << timings.dump(2);
+  bool spring = false;
+  for (const auto& row : timings["plugin_seconds"]) {
+    if (row["plugin"] != "<BondSpring family=\"lattice\"> (line 20)") continue;
+    spring = true;
+    EXPECT_EQ(row["phase"], "force");
+    const double plugin = row["seconds"].get<double>(), phase = timings["phase_seconds"]["force"].get<double>();
+    EXPECT_GT(plugin, 0.0);
+    EXPECT_LE(plugin, phase);
+    EXPECT_GT(plugin, 0.5 * phase);  // the clock reads between plugins are the rest
+  }
+  EXPECT_TRUE(spring) << timings.dump(2);
 }
 
 TEST(Cli, DescribeBondSpring) {
