@@ -822,11 +822,15 @@ std::string Simulation::profile_table() const {
                 static_cast<unsigned long long>(record_.ode_collide_calls),
                 static_cast<unsigned long long>(record_.contact_refreshes));
   out << line;
-  if (!record_.plugin_seconds.empty()) {
+  // (relaxation and Newton iterations are not split: a run of those alone
+  // has no rows with time)
+  const bool split = std::any_of(record_.plugin_seconds.begin(), record_.plugin_seconds.end(),
+                                 [](const RunRecord::PluginSeconds& r) { return r.seconds > 0; });
+  if (split) {
     out << "by plugin (time steps)\n";
     for (int p = 0; p < static_cast<int>(HostPhase::kCount); ++p)
       for (const auto& row : record_.plugin_seconds) {
-        if (static_cast<int>(row.phase) != p) continue;
+        if (static_cast<int>(row.phase) != p || row.seconds == 0) continue;
         const double phase = record_.phase_seconds[p];
         char numbers[64];
         std::snprintf(numbers, sizeof numbers, " %9.4f   %6.2f%% of the phase\n", row.seconds,
