@@ -26,6 +26,7 @@ const char* host_phase_name(HostPhase phase) {
     case HostPhase::kPreForce: return "pre_force";
     case HostPhase::kForce: return "force";
     case HostPhase::kPostForce: return "post_force";
+    case HostPhase::kSolve: return "solve";
     case HostPhase::kIntegrate: return "integrate";
     case HostPhase::kEndOfStep: return "end_of_step";
     case HostPhase::kChecks: return "checks";
@@ -293,7 +294,6 @@ void Simulation::run_time_step(std::size_t index) {
 }
 
 void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec) {
-  auto& seconds = record_.phase_seconds;
   State& s = model_.state();
   const auto nsteps = static_cast<std::uint64_t>(std::ceil(step.duration / lists.dt - 1e-9));
   const double dt = step.duration / static_cast<double>(nsteps);
@@ -306,55 +306,22 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
   progress_.begin(step.label, nsteps, t_start, step.duration);
   std::uint64_t n = 0;
   for (n = 0; n < nsteps; ++n) {
-    const bool timed = (context_.step % sample_every) == 0;
-    auto mark = timed ? Clock::now() : Clock::time_point{};
-    auto lap = [&](HostPhase phase) {
-      if (!timed) return;
-      const auto now = Clock::now();
-      seconds[static_cast<int>(phase)] += std::chrono::duration<double>(now - mark).count() * sample_every;
-      mark = now;
-    };
-    // a plugin phase: on a timed step each plugin on its own clock (the
-    // phase's total stays the lap)
-    auto call = [&](const std::vector<Plugin*>& list, const std::vector<std::size_t>& rows, auto method) {
-      if (!timed) {
-        for (Plugin* p : list) (p->*method)(context_);
-        return;
-      }
-      auto t = Clock::now();
-      for (std::size_t k = 0; k < list.size(); ++k) {
-        (list[k]->*method)(context_);
-        const auto now = Clock::now();
-        record_.plugin_seconds[rows[k]].seconds += std::chrono::duration<double>(now - t).count() * sample_every;
-        t = now;
-      }
-    };
-    call(lists.begin, lists.begin_rows, &Plugin::begin_step);
-    lap(HostPhase::kBeginStep);
-    clear_forces(s, context_.threads);
-    lap(HostPhase::kClearForces);
-    contacts_.update(model_);
-    lap(HostPhase::kContacts);
-    call(lists.pre, lists.pre_rows, &Plugin::pre_force);
-    lap(HostPhase::kPreForce);
-    call(lists.force, lists.force_rows, &Plugin::force);
-    lap(HostPhase::kForce);
-    call(lists.post, lists.post_rows, &Plugin::post_force);
-    lap(HostPhase::kPostForce);
+    StepTimer timer(record_, (context_.step % sample_every) == 0, sample_every);
+    evaluate_forces(lists, timer);
     integrate_symplectic_euler(s, dt, step.damping, context_.threads);
     ++context_.step;
     // exact step ends, no drift from summing dt
     context_.time = t_start + step.duration * (static_cast<double>(n + 1) / static_cast<double>(nsteps));
-    lap(HostPhase::kIntegrate);
-    call(lists.end, lists.end_rows, &Plugin::end_of_step);
-    lap(HostPhase::kEndOfStep);
+    timer.lap(HostPhase::kIntegrate);
+    timer.call(lists.end, lists.end_rows, context_, &Plugin::end_of_step);
+    timer.lap(HostPhase::kEndOfStep);
     // every check_every steps, at the last one, and early on at steps
     // 1, 2, 4, 8, ... (a far too large time step shows at once)
     const std::uint64_t done = context_.step;
     if (done % experiment_.check_every == 0 || n + 1 == nsteps ||
         (done < static_cast<std::uint64_t>(experiment_.check_every) && (done & (done - 1)) == 0))
       check_state(step);
-    lap(HostPhase::kChecks);
+    timer.lap(HostPhase::kChecks);
     progress_.tick(n + 1, context_.time);
     if (context_.stop_requested) {
       ++n;
@@ -425,6 +392,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
     context_.relaxing = false;
   };
   std::vector<double> pfx(n), pfy(n), pfz(n);
+  const int sample_every = record_.timing_sample_every;
   try {
     for (int level = 1; level <= step.load_levels; ++level) {
       context_.time = t_start + step.duration * level / step.load_levels;
@@ -432,7 +400,8 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
       bool converged = false;
       double largest = 0.0;
       for (long long it = 0; it < step.max_iterations; ++it) {
-        evaluate_forces(lists);
+        StepTimer timer(record_, iterations % sample_every == 0, sample_every);
+        evaluate_forces(lists, timer);
         if (it % kMassRefresh == 0) refresh_masses();
         double largest2 = 0.0, num = 0.0, den = 0.0;
         auto force2 = [&s](Index i) { return s.fx[i] * s.fx[i] + s.fy[i] * s.fy[i] + s.fz[i] * s.fz[i]; };
@@ -449,6 +418,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
           pfz[i] = s.fz[i];
         }
         largest = std::sqrt(largest2);
+        timer.lap(HostPhase::kSolve);
         if (!std::isfinite(largest)) throw RunFailure("relaxation diverged (NaN force) in step '" + step.label + "'");
         if (largest < step.force_tolerance && constraints_placed(lists) && it > 0) {
           converged = true;
@@ -470,6 +440,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
                        damping, static_cast<unsigned long long>(contacts_.refreshes()));
         }
         integrate_symplectic_euler(s, kStep, damping, context_.threads);
+        timer.lap(HostPhase::kIntegrate);
         ++iterations;
         ++context_.step;
       }
@@ -480,7 +451,11 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
             << largest << " N; raise max_iterations or force_tolerance (" << step.force_tolerance << " N)";
         throw RunFailure(msg.str());
       }
-      end_level(lists, level);
+      {
+        StepTimer timer(record_, true, 1.0);
+        end_level(lists, level);
+        timer.lap(HostPhase::kEndOfStep);
+      }
     }
   } catch (...) {
     restore();
@@ -528,13 +503,51 @@ void Simulation::end_static_step(const StepSpec& step, double t_start, std::uint
   record_.total_steps += iterations;
 }
 
-void Simulation::evaluate_forces(const PhaseLists& lists) {
-  for (Plugin* p : lists.begin) p->begin_step(context_);
+Simulation::StepTimer::StepTimer(RunRecord& record, bool timed, double weight)
+    : record_(record), timed_(timed), weight_(weight), mark_(timed ? Clock::now() : Clock::time_point{}) {}
+
+void Simulation::StepTimer::lap(HostPhase phase) {
+  if (!timed_) return;
+  const auto now = Clock::now();
+  record_.phase_seconds[static_cast<int>(phase)] += std::chrono::duration<double>(now - mark_).count() * weight_;
+  mark_ = now;
+}
+
+template <class Method>
+void Simulation::StepTimer::call(const std::vector<Plugin*>& list, const std::vector<std::size_t>& rows, Context& ctx,
+                                 Method method) {
+  if (!timed_) {
+    for (Plugin* p : list) (p->*method)(ctx);
+    return;
+  }
+  // each plugin on its own clock (the phase's total stays the lap)
+  auto t = Clock::now();
+  for (std::size_t k = 0; k < list.size(); ++k) {
+    (list[k]->*method)(ctx);
+    const auto now = Clock::now();
+    record_.plugin_seconds[rows[k]].seconds += std::chrono::duration<double>(now - t).count() * weight_;
+    t = now;
+  }
+}
+
+void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
+  timer.call(lists.begin, lists.begin_rows, context_, &Plugin::begin_step);
+  timer.lap(HostPhase::kBeginStep);
   clear_forces(model_.state(), context_.threads);
+  timer.lap(HostPhase::kClearForces);
   contacts_.update(model_);
-  for (Plugin* p : lists.pre) p->pre_force(context_);
-  for (Plugin* p : lists.force) p->force(context_);
-  for (Plugin* p : lists.post) p->post_force(context_);
+  timer.lap(HostPhase::kContacts);
+  timer.call(lists.pre, lists.pre_rows, context_, &Plugin::pre_force);
+  timer.lap(HostPhase::kPreForce);
+  timer.call(lists.force, lists.force_rows, context_, &Plugin::force);
+  timer.lap(HostPhase::kForce);
+  timer.call(lists.post, lists.post_rows, context_, &Plugin::post_force);
+  timer.lap(HostPhase::kPostForce);
+}
+
+void Simulation::evaluate_forces(const PhaseLists& lists) {
+  StepTimer untimed(record_, false, 0.0);
+  evaluate_forces(lists, untimed);
 }
 
 void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepRecord& rec) {
@@ -606,7 +619,10 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
     for (int level = 1; level <= step.load_levels; ++level) {
       context_.time = t_start + step.duration * level / step.load_levels;
       for (Index i : free_elements) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
-      evaluate_forces(lists);
+      {
+        StepTimer timer(record_, true, 1.0);  // Newton's evaluations are few: every one timed
+        evaluate_forces(lists, timer);
+      }
       ++evaluations;
       double largest = 0.0, sum2 = 0.0;
       residual(largest, sum2);
@@ -656,7 +672,9 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
           solved = solver.solve(assembler, rhs, du);
           if (solved && solver.negative_pivots() == 0) break;
         }
-        solver_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+        const double solve_time = std::chrono::duration<double>(Clock::now() - t0).count();
+        solver_seconds += solve_time;
+        record_.phase_seconds[static_cast<int>(HostPhase::kSolve)] += solve_time;
         if (!solved)
           throw RunFailure("newton: the tangent stiffness could not be factorised in step '" + step.label +
                            "' at load level " + std::to_string(level) + " (a free part of the model with no stiffness?)");
@@ -691,7 +709,10 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
             s.py[i] = y0[i] + a * move[3 * i + 1];
             s.pz[i] = z0[i] + a * move[3 * i + 2];
           }
-          evaluate_forces(lists);
+          {
+            StepTimer timer(record_, true, 1.0);
+            evaluate_forces(lists, timer);
+          }
           ++evaluations;
           residual(largest, sum2);
           placed = read_moves();
@@ -822,12 +843,12 @@ std::string Simulation::profile_table() const {
                 static_cast<unsigned long long>(record_.ode_collide_calls),
                 static_cast<unsigned long long>(record_.contact_refreshes));
   out << line;
-  // (relaxation and Newton iterations are not split: a run of those alone
-  // has no rows with time)
+  // (a plugin that took no time, e.g. one whose phase list was never run,
+  // has no row)
   const bool split = std::any_of(record_.plugin_seconds.begin(), record_.plugin_seconds.end(),
                                  [](const RunRecord::PluginSeconds& r) { return r.seconds > 0; });
   if (split) {
-    out << "by plugin (time steps)\n";
+    out << "by plugin\n";
     for (int p = 0; p < static_cast<int>(HostPhase::kCount); ++p)
       for (const auto& row : record_.plugin_seconds) {
         if (static_cast<int>(row.phase) != p || row.seconds == 0) continue;
@@ -843,7 +864,8 @@ std::string Simulation::profile_table() const {
       }
   }
   if (record_.timing_sample_every > 1)
-    out << "(time steps timed 1 in " << record_.timing_sample_every << "; --profile times all)\n";
+    out << "(time steps and relaxation iterations timed 1 in " << record_.timing_sample_every
+        << "; --profile times all)\n";
   return out.str();
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -25,6 +26,7 @@ enum class HostPhase : int {
   kPreForce,
   kForce,
   kPostForce,
+  kSolve,  // relax: residual, damping, masses; newton: tangent assembly and linear solves
   kIntegrate,
   kEndOfStep,
   kChecks,
@@ -124,7 +126,26 @@ class Simulation {
   void run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   void run_relaxation(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   void run_newton(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
+  // Times the phases of one time step (or one relaxation / Newton force
+  // evaluation) into record_.phase_seconds and the plugins into
+  // record_.plugin_seconds, when `timed` (else does nothing); each lap is
+  // weighted by `weight` (the sampling: 1 step timed in `weight`).
+  class StepTimer {
+   public:
+    StepTimer(RunRecord& record, bool timed, double weight);
+    void lap(HostPhase phase);
+    // the plugins of one phase list, each on its own clock when timed
+    template <class Method>
+    void call(const std::vector<Plugin*>& list, const std::vector<std::size_t>& rows, Context& ctx, Method method);
+
+   private:
+    RunRecord& record_;
+    bool timed_;
+    double weight_;
+    std::chrono::steady_clock::time_point mark_;
+  };
   // one force evaluation as in a time step, without the integration
+  void evaluate_forces(const PhaseLists& lists, StepTimer& timer);
   void evaluate_forces(const PhaseLists& lists);
   // relax, newton: the elements no constraint prescribes, in index order
   std::vector<Index> free_elements_of(const PhaseLists& lists) const;

@@ -65,7 +65,7 @@ TEST(Cli, ProfileSplitsThePhasesByPlugin) {
                              &output),
             0)
       << output;
-  EXPECT_NE(output.find("by plugin (time steps)"), std::string::npos) << output;
+  EXPECT_NE(output.find("by plugin\n"), std::string::npos) << output;
   EXPECT_NE(output.find("  force        <BondSpring family=\"lattice\"> (line 20)"), std::string::npos) << output;
   EXPECT_NE(output.find("  post_force   <IsometricHold name=\"hold\"> (line 21)"), std::string::npos) << output;
   EXPECT_NE(output.find("  end_of_step  <ForceSensor file=\"force.csv\"> (line 22)"), std::string::npos) << output;
@@ -83,6 +83,27 @@ TEST(Cli, ProfileSplitsThePhasesByPlugin) {
     EXPECT_GT(plugin, 0.5 * phase);  // the clock reads between plugins are the rest
   }
   EXPECT_TRUE(spring) << timings.dump(2);
+}
+
+// A relaxation run is profiled too: its iterations' phases, the solver's own
+// work as `solve`, and the plugins; run.json counts its iterations as steps.
+TEST(Cli, ProfileTimesRelaxationIterations) {
+  test::TempDir tmp("profile_relax");
+  const fs::path out = tmp / "run";
+  std::string output;
+  ASSERT_EQ(test::run_myodem("run '" + test::scenario("single_fiber_isometric.xml").string() + "' --out '" +
+                                 out.string() + "' --quiet --profile --set solver=relax",
+                             &output),
+            0)
+      << output;
+  const auto json = nlohmann::json::parse(test::read_text(out / "run.json"));
+  const auto& timings = json["timings"];
+  EXPECT_GT(timings["phase_seconds"]["solve"].get<double>(), 0.0) << timings.dump(2);
+  EXPECT_GT(timings["phase_seconds"]["force"].get<double>(), 0.0) << timings.dump(2);
+  EXPECT_GT(timings["phase_seconds"]["integrate"].get<double>(), 0.0) << timings.dump(2);
+  EXPECT_GT(timings["total_time_steps"].get<long long>(), 10) << timings.dump(2);
+  EXPECT_NE(output.find("  force        <ActiveFiberLaw family=\"fiber\">"), std::string::npos) << output;
+  EXPECT_NE(output.find("solve "), std::string::npos) << output;
 }
 
 TEST(Cli, DescribeBondSpring) {
