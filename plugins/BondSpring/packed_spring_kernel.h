@@ -301,9 +301,10 @@ class PackedSprings {
   // range reads) are moved after the others, keeping their order: the
   // other task's reads then touch few cache lines of this range (2 records
   // a line), each of which moves between the cores twice a step (this
-  // task's pack writes it, the other's bonds read it). A Morton-numbered
-  // lattice scatters its halo over ~30% more lines than the natural order
-  // otherwise (bench/README.md, "Threads inside a run").
+  // task's pack writes it, the other's bonds read it). The 40,000-element
+  // Morton-numbered lattice on 2 tasks: 4,408 halo elements on 2,856 lines
+  // as numbered, 2,204 once gathered (the natural order: 1,640 either way;
+  // bench/README.md, "Threads inside a run").
   template <class RangeOf>
   void gather_halos(std::vector<Index>& first, std::vector<Index>& second, const RangeOf& range_of) {
     std::vector<std::uint8_t> halo(n_, 0);
