@@ -19,10 +19,6 @@ import sys
 import tempfile
 
 
-LOOP_PHASES = ("begin_step", "clear_forces", "contacts", "pre_force", "force", "post_force", "integrate",
-               "end_of_step", "checks")
-
-
 def run(build, args, threads, folder):
     """Seconds of the time loop: the per-step phases of --profile (every step
     timed), i.e. the 'pull' step without its plugins' one-off init (packing
@@ -35,7 +31,8 @@ def run(build, args, threads, folder):
     with open(os.path.join(folder, "run.json")) as f:
         j = json.load(f)
     phases = j["timings"]["phase_seconds"]
-    return sum(phases[p] for p in LOOP_PHASES), j["model"]["elements"], j["model"]["bonds"]
+    loop = sum(v for name, v in phases.items() if name not in ("build", "init"))
+    return loop, j["model"]["elements"], j["model"]["bonds"]
 
 
 def main():

@@ -546,8 +546,8 @@ void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
 }
 
 void Simulation::evaluate_forces(const PhaseLists& lists) {
-  StepTimer untimed(record_, false, 0.0);
-  evaluate_forces(lists, untimed);
+  StepTimer every_call(record_, true, 1.0);
+  evaluate_forces(lists, every_call);
 }
 
 void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepRecord& rec) {
@@ -619,10 +619,7 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
     for (int level = 1; level <= step.load_levels; ++level) {
       context_.time = t_start + step.duration * level / step.load_levels;
       for (Index i : free_elements) s.vx[i] = s.vy[i] = s.vz[i] = 0.0;
-      {
-        StepTimer timer(record_, true, 1.0);  // Newton's evaluations are few: every one timed
-        evaluate_forces(lists, timer);
-      }
+      evaluate_forces(lists);  // Newton's evaluations are few: every one is timed
       ++evaluations;
       double largest = 0.0, sum2 = 0.0;
       residual(largest, sum2);
@@ -709,10 +706,7 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
             s.py[i] = y0[i] + a * move[3 * i + 1];
             s.pz[i] = z0[i] + a * move[3 * i + 2];
           }
-          {
-            StepTimer timer(record_, true, 1.0);
-            evaluate_forces(lists, timer);
-          }
+          evaluate_forces(lists);
           ++evaluations;
           residual(largest, sum2);
           placed = read_moves();

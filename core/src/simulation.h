@@ -144,7 +144,8 @@ class Simulation {
     double weight_;
     std::chrono::steady_clock::time_point mark_;
   };
-  // one force evaluation as in a time step, without the integration
+  // one force evaluation as in a time step, without the integration, timed
+  // by `timer` (the overload without one times every call: Newton's)
   void evaluate_forces(const PhaseLists& lists, StepTimer& timer);
   void evaluate_forces(const PhaseLists& lists);
   // relax, newton: the elements no constraint prescribes, in index order
