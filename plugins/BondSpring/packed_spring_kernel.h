@@ -62,6 +62,8 @@ static_assert(sizeof(SpringGroup) == 96);
 
 inline constexpr std::size_t kSpringWindow = 16;  // bonds between two writes of one element
 inline constexpr std::size_t kSpringLookahead = 64;
+// at most this many groups in a task: the scalar loop instead of AVX2
+inline constexpr std::size_t kScalarGroups = 4;
 
 namespace detail {
 
@@ -396,7 +398,11 @@ class PackedSprings {
     const Vec4* p = pos_.data();
     Vec4* f = force_.data();
 #ifdef MYODEM_PACKED_SPRING_X86
-    if (simd && detail::packed_springs_use_avx2()) {
+    // a task of a few groups (the single fiber's families: one each) runs
+    // the scalar loop: the same bits, without the AVX2 loop's set-up
+    // (bench/README.md, "Small models")
+    const bool few = both_[t].size() + one_[t].size() <= kScalarGroups;
+    if (simd && !few && detail::packed_springs_use_avx2()) {
       detail::spring_groups_avx2<true>(both_[t].data(), both_[t].size(), ratio_, p, f);
       detail::spring_groups_avx2<false>(one_[t].data(), one_[t].size(), ratio_, p, f);
     } else
