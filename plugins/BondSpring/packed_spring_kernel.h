@@ -130,28 +130,30 @@ inline std::vector<SpringGroup> make_groups(const std::vector<std::size_t>& orde
   return groups;
 }
 
-// scalar version (CPUs without AVX2): the same operations, bond by bond
+// scalar version (CPUs without AVX2, and tasks of a few groups): the same
+// operations, bond by bond, over the first `nbonds` bond slots (the padding
+// after them writes only the dummy slots, so it is skipped)
 template <bool kBothSides>
-inline void spring_groups_scalar(const SpringGroup* __restrict g, std::size_t ngroups,
+inline void spring_groups_scalar(const SpringGroup* __restrict g, std::size_t nbonds,
                                  double compression_ratio, const Vec4* __restrict p,
                                  Vec4* __restrict f) {
-  for (std::size_t q = 0; q < ngroups; ++q)
-    for (std::size_t c = 0; c < 4; ++c) {
-      const Index i = g[q].a[c], j = g[q].b[c];
-      const double dx = p[j].x - p[i].x, dy = p[j].y - p[i].y, dz = p[j].z - p[i].z;
-      const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
-      const double elongation = length - g[q].rest_length[c];
-      const double factor = elongation > 0.0 ? 1.0 : compression_ratio;
-      const double scale = g[q].stiffness[c] * factor * elongation / length;
-      f[i].x += scale * dx;
-      f[i].y += scale * dy;
-      f[i].z += scale * dz;
-      if (kBothSides) {
-        f[j].x -= scale * dx;
-        f[j].y -= scale * dy;
-        f[j].z -= scale * dz;
-      }
+  for (std::size_t k = 0; k < nbonds; ++k) {
+    const std::size_t q = k / 4, c = k % 4;
+    const Index i = g[q].a[c], j = g[q].b[c];
+    const double dx = p[j].x - p[i].x, dy = p[j].y - p[i].y, dz = p[j].z - p[i].z;
+    const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
+    const double elongation = length - g[q].rest_length[c];
+    const double factor = elongation > 0.0 ? 1.0 : compression_ratio;
+    const double scale = g[q].stiffness[c] * factor * elongation / length;
+    f[i].x += scale * dx;
+    f[i].y += scale * dy;
+    f[i].z += scale * dz;
+    if (kBothSides) {
+      f[j].x -= scale * dx;
+      f[j].y -= scale * dy;
+      f[j].z -= scale * dz;
     }
+  }
 }
 
 #ifdef MYODEM_PACKED_SPRING_X86
@@ -313,6 +315,8 @@ class PackedSprings {
     }
     both_.assign(tasks_, {});
     one_.assign(tasks_, {});
+    both_bonds_.assign(tasks_, 0);
+    one_bonds_.assign(tasks_, 0);
     for (std::size_t t = 0; t < tasks_; ++t) {
       const Index dummy = static_cast<Index>(n_ + 2 * t);
       for (List* l : {&both[t], &one[t]}) {
@@ -327,6 +331,7 @@ class PackedSprings {
         const bool one_sided = l == &one[t];
         const std::vector<std::size_t> order =
             detail::spread_writes(sorted.first, sorted.second, n_ + 2 * tasks_, one_sided);
+        (one_sided ? one_bonds_ : both_bonds_)[t] = order.size();
         (one_sided ? one_ : both_)[t] = detail::make_groups(order, sorted.first, sorted.second,
                                                             sorted.rest_length, sorted.stiffness, dummy);
       }
@@ -408,8 +413,8 @@ class PackedSprings {
     } else
 #endif
     {
-      detail::spring_groups_scalar<true>(both_[t].data(), both_[t].size(), ratio_, p, f);
-      detail::spring_groups_scalar<false>(one_[t].data(), one_[t].size(), ratio_, p, f);
+      detail::spring_groups_scalar<true>(both_[t].data(), both_bonds_[t], ratio_, p, f);
+      detail::spring_groups_scalar<false>(one_[t].data(), one_bonds_[t], ratio_, p, f);
     }
     const Index* g = global_.data();
     for (std::size_t e = range_begin_[t]; e < range_begin_[t + 1]; ++e) {
@@ -432,6 +437,7 @@ class PackedSprings {
   double ratio_ = 1.0;
   std::vector<std::size_t> range_begin_;
   std::vector<std::vector<SpringGroup>> both_, one_;
+  std::vector<std::size_t> both_bonds_, one_bonds_;  // real bonds of each task (the rest is padding)
   std::vector<Vec4> pos_, force_;  // n elements, then 2 dummy slots per task
   std::vector<Index> global_;      // packed slot -> element of the model
 };
