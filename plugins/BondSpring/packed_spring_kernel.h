@@ -17,7 +17,9 @@
 //   intrinsics on the xyzw records (4 loads and a 4x3 transpose instead of
 //   24 scalar loads), in two passes over blocks of 32 groups (the scales,
 //   then the forces: spring_groups_avx2). No FMA: the operations of the
-//   scalar fallback in its order, so both give the same bits. (A float reciprocal square root with
+//   scalar fallback in its order, so both give the same bits. A task of at
+//   most kScalarGroups groups (a small model's family) runs the scalar
+//   loop, over its real bonds only. (A float reciprocal square root with
 //   three Newton steps in double was measured slower than vsqrtpd + vdivpd
 //   on the Zen 5 machine of bench/README.md.)
 // - Threads: the (packed) elements are split into `threads` ranges; task t owns range

@@ -141,6 +141,36 @@ TEST(BondSpringKernel, PackedMatchesTheReferenceLoop) {
   }
 }
 
+// a family of a few bonds (1 to 4 groups of 4, the last one padded) runs
+// the scalar loop over its real bonds only: the forces of the reference
+// loop, on every element and only there; 5 groups and more run AVX2, with
+// the scalar loop's bits
+TEST(BondSpringKernel, AFewBondsGiveTheReferenceForces) {
+  const Jittered L = jittered_lattice();
+  for (std::size_t nb : {1, 2, 3, 4, 5, 7, 16, 17, 21}) {
+    SCOPED_TRACE(nb);
+    Jittered few = L;
+    few.first.resize(nb);
+    few.second.resize(nb);
+    few.rest.resize(nb);
+    few.stiffness.resize(nb);
+    PackedSprings packed;
+    packed.build(few.size(), few.first, few.second, few.rest, few.stiffness, 1e-3, 1);
+    Forces f(few.size()), scalar(few.size());
+    packed.accumulate(few.px.data(), few.py.data(), few.pz.data(), f.x.data(), f.y.data(), f.z.data());
+    packed.accumulate(few.px.data(), few.py.data(), few.pz.data(), scalar.x.data(), scalar.y.data(),
+                      scalar.z.data(), /*simd=*/false);
+    const Forces g = reference(few, 1e-3);
+    expect_close(f, g);
+    std::size_t loaded = 0;
+    for (std::size_t i = 0; i < few.size(); ++i) loaded += g.x[i] != 0.0 || g.y[i] != 0.0 || g.z[i] != 0.0;
+    EXPECT_GT(loaded, nb / 2);  // the bonds do pull on their elements
+    EXPECT_EQ(f.x, scalar.x);
+    EXPECT_EQ(f.y, scalar.y);
+    EXPECT_EQ(f.z, scalar.z);
+  }
+}
+
 }  // namespace
 }  // namespace myodem
 
