@@ -180,11 +180,6 @@ class BondSpring final : public myodem::Plugin {
       // (which read positions of the others' ranges) and adds its range's forces
       myodem::PackedSprings& packed = bonds_->packed;
       const std::size_t tasks = packed.tasks();
-      if (tasks == 1) {  // direct calls: a small model's whole step is below a microsecond
-        packed.pack(0, s.px.data(), s.py.data(), s.pz.data());
-        packed.forces(0, s.fx.data(), s.fy.data(), s.fz.data());
-        return;
-      }
       myodem::run_tasks(threads_, tasks, [&](std::size_t t) {
         packed.pack(t, s.px.data(), s.py.data(), s.pz.data());
       });

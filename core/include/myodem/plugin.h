@@ -101,6 +101,21 @@ struct Context {
 // to the same memory. With threads <= 1 they run in order on this thread.
 void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task);
 
+// The same for any callable: with threads <= 1 or one task it calls `task`
+// directly, in order (no std::function call: a small model's whole step is
+// below a microsecond, bench/README.md "Small models"); otherwise it hands
+// it to the function above (`fn` is a const lvalue, so overload resolution
+// picks the non-template one).
+template <class Task>
+void run_tasks(int threads, std::size_t tasks, Task&& task) {
+  if (threads <= 1 || tasks <= 1) {
+    for (std::size_t t = 0; t < tasks; ++t) task(t);
+    return;
+  }
+  const std::function<void(std::size_t)> fn = std::ref(task);
+  run_tasks(threads, tasks, fn);
+}
+
 // The tangent stiffness matrix K = -df/dx (N/m) of the current
 // configuration, assembled by the host for solver="newton" from what each
 // force plugin adds (Plugin::add_tangent). Element blocks are 3x3.
