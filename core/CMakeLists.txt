@@ -16,6 +16,7 @@ add_library(myodem_sdk SHARED
   src/run_output.cc
   src/schema.cc
   src/plot.cc
+  src/state_file.cc
   src/sweep.cc
 )
 set_target_properties(myodem_sdk PROPERTIES

@@ -14,6 +14,7 @@
 #include "run_output.h"
 #include "schema.h"
 #include "simulation.h"
+#include "state_file.h"
 #include "sweep.h"
 
 namespace fs = std::filesystem;
@@ -72,6 +73,13 @@ int main(int argc, char** argv) {
   run->add_flag("--quiet", run_quiet, "no progress display");
   run->add_option("--threads,-t", run_threads, "threads inside the run (default 1; results are deterministic for a given count)")
       ->check(CLI::Range(1, 256));
+  std::string run_initial_state;
+  std::vector<std::string> run_save_state;
+  run->add_option("--initial-state", run_initial_state,
+                  "start the first time step from this state file (written by --save-state for the same model) "
+                  "instead of the built positions");
+  run->add_option("--save-state", run_save_state,
+                  "step label: write state-<label>.bin in the run folder at the end of that step (repeatable)");
 
   // sweep
   auto* sweep = app.add_subcommand("sweep", "run one experiment for many values of a parameter, in parallel");
@@ -86,6 +94,10 @@ int main(int argc, char** argv) {
   sweep->add_option("--jobs,-j", sweep_jobs, "points run at once (default: the number of cores)");
   sweep->add_flag("--force", sweep_force, "discard the folder's earlier points and start again");
   sweep->add_flag("--table-only", sweep_table_only, "only rebuild table.csv and the plots from the points there");
+  std::string sweep_continuation;
+  sweep->add_option("--continuation", sweep_continuation,
+                    "step label (e.g. stretch): start each point from the state its neighbour nearer the value of "
+                    "smallest magnitude reached at the end of that step (a curve continued along its passive branch)");
 
   auto* plugins = app.add_subcommand("plugins", "list the plugins found, one line each");
   auto* describe = app.add_subcommand("describe", "print a plugin's parameters (type, unit, default, doc)");
@@ -148,6 +160,7 @@ int main(int argc, char** argv) {
       o.force = sweep_force;
       o.self_executable = self_executable(argv[0]);
       o.terminal = isatty(STDOUT_FILENO);
+      o.continuation = sweep_continuation;
       const SweepResult r = sweep_table_only ? tabulate_sweep(o, registry) : run_sweep(o, registry);
       std::printf("points: %d, completed: %d, failed: %d\n", r.points, r.completed, r.points - r.completed);
       std::printf("table: %s\n", r.table.string().c_str());
@@ -156,6 +169,27 @@ int main(int argc, char** argv) {
     }
     // run
     auto experiment = load_experiment(run_file, parse_sets(run_sets), registry);
+    // the state options are checked before the run folder is made
+    for (const auto& label : run_save_state) {
+      const auto& steps = experiment->steps;
+      if (std::none_of(steps.begin(), steps.end(), [&](const StepSpec& st) { return st.label == label; })) {
+        std::vector<std::string> labels;
+        for (const auto& st : steps) labels.push_back(st.label);
+        std::string list;
+        for (const auto& l : labels) list += (list.empty() ? "" : ", ") + l;
+        throw Error("--save-state " + label + ": " + run_file + " has no step '" + label + "'" +
+                    did_you_mean(label, labels) + " (its steps: " + list + ")");
+      }
+    }
+    if (!run_initial_state.empty()) {
+      const auto& steps = experiment->steps;
+      if (std::none_of(steps.begin(), steps.end(), [](const StepSpec& st) { return st.timed; }))
+        throw Error("--initial-state: " + run_file + " has no time step to start from it");
+      std::error_code ec;
+      if (!fs::is_regular_file(run_initial_state, ec))
+        throw Error("--initial-state " + run_initial_state + ": no such file");
+      check_state_file_header(run_initial_state);
+    }
     const fs::path dir = create_run_dir(experiment->out_dir, experiment->name, run_out, run_force);
     RunOptions options;
     options.run_dir = dir;
@@ -165,6 +199,8 @@ int main(int argc, char** argv) {
     options.threads = run_threads;
     options.command_line = joined_command_line(argc, argv);
     options.overrides = parse_sets(run_sets);
+    options.initial_state = run_initial_state;
+    options.save_state_after = run_save_state;
     std::printf("run folder: %s\n", dir.string().c_str());
     Simulation simulation(*experiment, options);
     const RunRecord& record = simulation.run();

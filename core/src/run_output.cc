@@ -79,6 +79,8 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
   for (const auto& p : experiment.params)
     params[p.name] = {{"value", p.value}, {"unit", p.unit}, {"set_on_command_line", p.overridden}};
   j["threads"] = record.threads;
+  if (!options.initial_state.empty()) j["initial_state"] = fs::absolute(options.initial_state).lexically_normal().string();
+  if (!options.save_state_after.empty()) j["save_state_after"] = options.save_state_after;
   if (record.mass_scaling_time_step > 0)
     j["mass_scaling"] = {{"time_step_s", record.mass_scaling_time_step},
                          {"elements_scaled", record.mass_scaled_elements},

@@ -9,6 +9,8 @@
 #include <sstream>
 
 #include "integrator.h"
+#include "myodem/version.h"
+#include "state_file.h"
 #include "static_solver.h"
 
 namespace myodem {
@@ -805,10 +807,22 @@ const RunRecord& Simulation::run() {
   write_run_json();
   std::size_t current = 0;
   try {
+    bool state_loaded = false;
     for (current = 0; current < experiment_.steps.size(); ++current) {
-      if (experiment_.steps[current].timed) run_time_step(current);
+      const StepSpec& step = experiment_.steps[current];
+      if (step.timed && !state_loaded && !options_.initial_state.empty()) {
+        // after the build steps, before any plugin of a time step starts
+        read_state_file(options_.initial_state, model_);
+        state_loaded = true;
+      }
+      if (step.timed) run_time_step(current);
       else run_build_step(current);
-      finish_plugins(experiment_.steps[current].finishing);
+      finish_plugins(step.finishing);
+      const auto& save = options_.save_state_after;
+      if (!options_.run_dir.empty() && std::find(save.begin(), save.end(), step.label) != save.end())
+        write_state_file(options_.run_dir / ("state-" + step.label + ".bin"), model_, step.label,
+                         "myodem " + std::string(kVersion) + ", experiment " + experiment_.name + ", " +
+                             options_.command_line);
       record_.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
       write_run_json();
     }

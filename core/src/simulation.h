@@ -96,6 +96,11 @@ struct RunOptions {
   int threads = 1;                // threads inside the run (kernels, integrator)
   std::string command_line;
   std::map<std::string, std::string> overrides;
+  // start the first time step from this state file (state_file.h) instead
+  // of the built positions (empty: none)
+  std::filesystem::path initial_state;
+  // write <run_dir>/state-<label>.bin at the end of each of these steps
+  std::vector<std::string> save_state_after;
 };
 
 class Simulation {

@@ -91,9 +91,22 @@ struct Child {
   std::size_t point;
 };
 
-pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, const fs::path& log) {
+fs::path state_file_of(const fs::path& point_dir, const std::string& step) {
+  return point_dir / ("state-" + step + ".bin");
+}
+
+pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, const fs::path& log,
+                  const fs::path& initial_state) {
   std::vector<std::string> args = {o.self_executable.string(), "run", o.experiment_file.string(), "--out",
                                    dir.string(), "--force", "--set", o.variable + "=" + format_number(value)};
+  if (!o.continuation.empty()) {
+    args.push_back("--save-state");
+    args.push_back(o.continuation);
+  }
+  if (!initial_state.empty()) {
+    args.push_back("--initial-state");
+    args.push_back(initial_state.string());
+  }
   for (const auto& [name, v] : o.overrides) {
     args.push_back("--set");
     args.push_back(name + "=" + v);
@@ -129,6 +142,32 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
   result.folder = o.out.empty() ? default_folder(*experiment, o.variable) : o.out;
   result.points = static_cast<int>(o.values.size());
 
+  // continuation: each point's predecessor (the neighbour nearer the anchor)
+  const std::size_t none = o.values.size();
+  std::vector<std::size_t> predecessor(o.values.size(), none);
+  if (!o.continuation.empty()) {
+    const auto& steps = experiment->steps;
+    const auto step = std::find_if(steps.begin(), steps.end(),
+                                   [&](const StepSpec& st) { return st.label == o.continuation; });
+    std::vector<std::string> labels;
+    for (const auto& st : steps) labels.push_back(st.label);
+    if (step == steps.end())
+      throw Error("--continuation " + o.continuation + ": " + o.experiment_file.string() + " has no step '" +
+                  o.continuation + "'" + did_you_mean(o.continuation, labels));
+    if (!step->timed)
+      throw Error("--continuation " + o.continuation + ": step '" + o.continuation +
+                  "' is a build step; continue from a time step (e.g. the stretch)");
+    for (std::size_t k = 1; k < o.values.size(); ++k)
+      if (!(o.values[k] > o.values[k - 1]))
+        throw Error("--continuation: the values of --vary must increase (" + format_number(o.values[k - 1]) +
+                    " then " + format_number(o.values[k]) + ")");
+    std::size_t anchor = 0;
+    for (std::size_t k = 1; k < o.values.size(); ++k)
+      if (std::abs(o.values[k]) < std::abs(o.values[anchor])) anchor = k;
+    for (std::size_t k = 0; k < o.values.size(); ++k)
+      if (k != anchor) predecessor[k] = k > anchor ? k - 1 : k + 1;
+  }
+
   // a sweep folder belongs to one sweep: refuse to mix two
   std::error_code ec;
   const fs::path manifest = result.folder / "sweep.json";
@@ -139,11 +178,13 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
   nlohmann::ordered_json fixed = nlohmann::ordered_json::object();
   for (const auto& [k, v] : o.overrides) fixed[k] = v;
   wanted["set"] = fixed;
+  if (!o.continuation.empty()) wanted["continuation"] = o.continuation;
   if (fs::exists(manifest, ec) && !o.force) {
     std::ifstream in(manifest);
     nlohmann::ordered_json have = nlohmann::ordered_json::parse(in, nullptr, false);
     if (have.is_discarded() || have["experiment_file"] != wanted["experiment_file"] ||
-        have["variable"] != wanted["variable"] || have["set"] != wanted["set"] || have["values"] != wanted["values"])
+        have["variable"] != wanted["variable"] || have["set"] != wanted["set"] || have["values"] != wanted["values"] ||
+        have.value("continuation", std::string()) != o.continuation)
       throw Error(result.folder.string() + ": holds another sweep (see its sweep.json); nothing was touched. "
                   "Use --out for a new folder, or --force to start this one again");
   } else if (fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec)) {
@@ -161,17 +202,32 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
 
   const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
   std::vector<std::size_t> todo;
+  auto point_dir = [&](std::size_t k) { return result.folder / "points" / point_name(o.variable, o.values[k]); };
   for (std::size_t k = 0; k < o.values.size(); ++k) {
-    const fs::path dir = result.folder / "points" / point_name(o.variable, o.values[k]);
+    const fs::path dir = point_dir(k);
     if (point_status(dir) == "completed") ++result.skipped;
-    else todo.push_back(k);
+    else {
+      todo.push_back(k);
+      // a state left by an earlier, unfinished attempt is not this run's
+      if (!o.continuation.empty()) fs::remove(state_file_of(dir, o.continuation), ec);
+    }
+  }
+  // todo in the order the chains need: nearest the anchor first
+  if (!o.continuation.empty()) {
+    std::vector<int> depth(o.values.size(), 0);
+    for (std::size_t k = 0; k < o.values.size(); ++k)
+      for (std::size_t p = predecessor[k]; p != none; p = predecessor[p]) ++depth[k];
+    std::stable_sort(todo.begin(), todo.end(), [&](std::size_t a, std::size_t b) { return depth[a] < depth[b]; });
   }
   std::printf("sweep %s over %s: %d points (%d already done), %d at a time, in %s\n", experiment->name.c_str(),
               o.variable.c_str(), result.points, result.skipped, jobs, result.folder.string().c_str());
   std::fflush(stdout);
 
   std::vector<Child> running;
-  std::size_t next = 0;
+  std::vector<std::size_t> waiting = todo;  // not started yet, in start order
+  std::vector<char> ended(o.values.size(), 0);  // ended this sweep (completed or failed)
+  for (std::size_t k = 0; k < o.values.size(); ++k)
+    if (std::find(todo.begin(), todo.end(), k) == todo.end()) ended[k] = 1;  // completed before
   const auto start = std::chrono::steady_clock::now();
   auto last_print = start - std::chrono::hours(1);
   std::size_t finished = 0;
@@ -188,36 +244,81 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
                 o.terminal ? (final_line ? "\033[K\n" : "\033[K") : "\n");
     std::fflush(stdout);
   };
-  while (next < todo.size() || !running.empty()) {
-    while (next < todo.size() && static_cast<int>(running.size()) < jobs) {
-      const std::size_t k = todo[next++];
+  auto fail_point = [&](std::size_t k, const std::string& why) {
+    ++result.failed;
+    ++finished;
+    ended[k] = 1;
+    failures.push_back(point_name(o.variable, o.values[k]) + " (" + why + ")");
+  };
+  // where a waiting point may start from: "" if it need not wait, the
+  // state file once its predecessor has written it; nullopt: not yet
+  enum class Ready { kNow, kLater, kNever };
+  auto readiness = [&](std::size_t k, fs::path& state, std::string& why) {
+    const std::size_t p = predecessor[k];
+    if (p == none) return Ready::kNow;
+    state = state_file_of(point_dir(p), o.continuation);
+    std::error_code e;
+    if (fs::exists(state, e)) return Ready::kNow;
+    if (!ended[p]) return Ready::kLater;
+    why = "not run: it continues from " + point_name(o.variable, o.values[p]) + ", which " +
+          (point_status(point_dir(p)) == "completed" ? "has no state of step '" + o.continuation +
+                                                           "' (run without --continuation? use --force)"
+                                                     : "failed before the end of step '" + o.continuation + "'");
+    return Ready::kNever;
+  };
+  while (!waiting.empty() || !running.empty()) {
+    // start what can start, in order
+    for (auto it = waiting.begin(); it != waiting.end() && static_cast<int>(running.size()) < jobs;) {
+      const std::size_t k = *it;
+      fs::path state;
+      std::string why;
+      const Ready r = readiness(k, state, why);
+      if (r == Ready::kLater) {
+        ++it;
+        continue;
+      }
+      it = waiting.erase(it);
+      if (r == Ready::kNever) {
+        fail_point(k, why);
+        continue;
+      }
       const std::string name = point_name(o.variable, o.values[k]);
       try {
-        running.push_back({spawn_point(o, o.values[k], result.folder / "points" / name,
-                                       result.folder / "logs" / (name + ".log")),
-                           k});
+        running.push_back({spawn_point(o, o.values[k], point_dir(k), result.folder / "logs" / (name + ".log"), state), k});
       } catch (const Error& e) {
         // a point that cannot start is a failed point, not the end of the sweep
-        ++result.failed;
-        ++finished;
-        failures.push_back(name + " (" + e.what() + ")");
+        fail_point(k, e.what());
       }
     }
     show(false);
+    if (running.empty()) {
+      if (waiting.empty()) break;
+      // nothing runs and nothing could start: the rest wait for nothing
+      for (std::size_t k : waiting) fail_point(k, "not run: the point it continues from did not run");
+      waiting.clear();
+      break;
+    }
+    // with points waiting for a state, poll (a state appears while its
+    // point still runs its later steps); else block until a point ends
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, 0);
+    const pid_t pid = waitpid(-1, &status, waiting.empty() ? 0 : WNOHANG);
     if (pid < 0) break;
+    if (pid == 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      continue;
+    }
     auto it = std::find_if(running.begin(), running.end(), [&](const Child& c) { return c.pid == pid; });
     if (it == running.end()) continue;
-    const std::string name = point_name(o.variable, o.values[it->point]);
-    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 &&
-                    point_status(result.folder / "points" / name) == "completed";
-    if (!ok) {
-      ++result.failed;
-      failures.push_back(name + " (log: " + (result.folder / "logs" / (name + ".log")).string() + ")");
-    }
-    ++finished;
+    const std::size_t k = it->point;
     running.erase(it);
+    const std::string name = point_name(o.variable, o.values[k]);
+    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && point_status(point_dir(k)) == "completed";
+    if (!ok) {
+      fail_point(k, "log: " + (result.folder / "logs" / (name + ".log")).string());
+    } else {
+      ++finished;
+      ended[k] = 1;
+    }
   }
   show(true);
   for (const auto& f : failures) std::printf("  point failed: %s\n", f.c_str());
@@ -270,7 +371,8 @@ SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
             if (st.value("label", "") == col.step && st.contains("final") && st["final"].contains(col.quantity) &&
                 st["final"][col.quantity].is_number())
               value = st["final"][col.quantity].get<double>();
-      } else {
+      } else if (status == "completed") {
+        // (a failed point's row is nan: its quantities are not there)
         try {
           value = evaluate_expression(col.expression, vars);
         } catch (const Error& e) {

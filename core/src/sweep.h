@@ -22,6 +22,12 @@ struct SweepOptions {
   bool force = false;                            // start again from nothing
   std::filesystem::path self_executable;         // the myodem binary
   bool terminal = false;
+  // step label (empty: none): each point starts from the state of its
+  // neighbour nearer the anchor (the value of smallest magnitude) at the end
+  // of that step, instead of from the built model: a force/length curve
+  // continued along its passive branch. The anchor starts from the built
+  // model; a point starts as soon as its neighbour has finished that step.
+  std::string continuation;
 };
 
 // "strain=-0.7:0.7:0.01" (from:to:step, both ends included) or

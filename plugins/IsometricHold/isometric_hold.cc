@@ -108,12 +108,17 @@ class IsometricHold final : public myodem::Plugin {
                             std::to_string(common.front()));
     }
 
-    // where the moving set starts, and which way is "stretch"
+    // where the moving set was built, and which way is "stretch": the
+    // strain refers to the model as built (State::x0), so that a run that
+    // starts from a saved state (myodem run --initial-state) of the same
+    // model, already stretched, goes on from there
+    const std::vector<double>& built =
+        axis_component(s.x0, s.y0, s.z0, config_.axis);
     const std::vector<double>& position =
         axis_component(s.px, s.py, s.pz, config_.axis);
     double fixed_mean = 0.0, moving_mean = 0.0;
-    for (Index i : fixed_) fixed_mean += position[i];
-    for (Index i : moving_) moving_mean += position[i];
+    for (Index i : fixed_) fixed_mean += built[i];
+    for (Index i : moving_) moving_mean += built[i];
     fixed_mean /= static_cast<double>(fixed_.size());
     moving_mean /= static_cast<double>(moving_.size());
     direction_ = moving_mean >= fixed_mean ? 1.0 : -1.0;
@@ -126,9 +131,16 @@ class IsometricHold final : public myodem::Plugin {
           "is 0: the fixed and moving sets have the same mean position along "
           "the axis; give reference_length explicitly");
     total_displacement_ = config_.strain * reference_length;
+    // the displacement the moving set already has (0 in a model as built):
+    // its mean; each element then moves by d(t) - d0 from where it is, so
+    // nothing jumps at init
+    double already = 0.0;
+    for (Index i : moving_) already += position[i] - built[i];
+    start_displacement_ =
+        direction_ * already / static_cast<double>(moving_.size());
     moving_start_.resize(moving_.size());
     for (std::size_t k = 0; k < moving_.size(); ++k)
-      moving_start_[k] = position[moving_[k]];
+      moving_start_[k] = position[moving_[k]] - direction_ * start_displacement_;
     start_time_ = ctx.time;
 
     // prescribe both sets; remember what was prescribed before
@@ -218,17 +230,19 @@ class IsometricHold final : public myodem::Plugin {
 
  private:
   double displacement_at(double time) const {
-    return total_displacement_ *
-           smooth_step((time - start_time_) / config_.stretch_duration);
+    return start_displacement_ +
+           (total_displacement_ - start_displacement_) *
+               smooth_step((time - start_time_) / config_.stretch_duration);
   }
 
   IsometricHoldConfig config_;
   std::vector<Index> fixed_;
   std::vector<Index> moving_;
-  std::vector<double> moving_start_;  // axial position at init, m
+  std::vector<double> moving_start_;  // axial position at init minus d0, m
   std::vector<std::uint8_t> previously_prescribed_;
   double direction_ = 1.0;            // +1: moving set above the fixed one
   double total_displacement_ = 0.0;   // D = strain * reference length, m
+  double start_displacement_ = 0.0;   // d0: at init, from the built positions, m
   double start_time_ = 0.0;           // t0, s
   std::shared_ptr<HoldRecord> record_;
 };
@@ -240,9 +254,12 @@ myodem::PluginDescriptor descriptor() {
   d.doc =
       "Prescribes the motion of two element sets: the fixed set stays still; "
       "the moving set is displaced along the axis, away from the fixed set, by "
-      "d(t) = D*s(u), u = (t - t0)/stretch_duration clamped to [0, 1], "
+      "d(t) = d0 + (D - d0)*s(u), u = (t - t0)/stretch_duration clamped to [0, 1], "
       "s(u) = u - sin(2 pi u)/(2 pi) (zero velocity at both ends), "
-      "D = strain*reference_length, then held. Before zeroing their forces it "
+      "D = strain*reference_length, then held. Displacements and the "
+      "reference length refer to the model as built; d0 is the moving set's "
+      "mean displacement at init (0, unless the run starts from a saved "
+      "state: myodem run --initial-state). Before zeroing their forces it "
       "records the axial force it cancels on each set: the reaction, "
       "positive when a stretched specimen pulls the moving set back.";
   d.phases = myodem::kPostForce;
@@ -259,7 +276,7 @@ myodem::PluginDescriptor descriptor() {
                            "prefix of the published quantities"),
       myodem::real_param("reference_length", "0", "m",
                          "length the strain refers to; 0 = distance along the "
-                         "axis between the mean positions of the two sets"),
+                         "axis between the mean built positions of the two sets"),
   };
   d.create = [](const Params& p) { return std::make_unique<IsometricHold>(p); };
   return d;

@@ -17,3 +17,6 @@ add_dependencies(test_cli myodem_test_plugins)
 target_compile_definitions(test_cli PRIVATE MYODEM_TEST_PLUGIN_ROOT="${MYODEM_TEST_PLUGIN_ROOT}")
 
 myodem_add_test(test_determinism SOURCES test_determinism.cc LABELS core)
+
+myodem_add_test(test_sweep SOURCES test_sweep.cc LABELS core)
+target_link_libraries(test_sweep PRIVATE nlohmann_json::nlohmann_json)

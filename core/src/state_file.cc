@@ -1,0 +1,142 @@
+// State files: a fixed header, then the six per-element arrays as raw
+// little-endian doubles (the host only runs on little-endian x86-64/arm64).
+#include "state_file.h"
+
+#include <cstring>
+#include <fstream>
+#include <vector>
+
+#include "myodem/error.h"
+
+namespace myodem {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kMagic[8] = {'M', 'Y', 'O', 'D', 'E', 'M', 'S', 'T'};
+constexpr std::uint32_t kFormat = 1;
+
+struct Fnv {
+  std::uint64_t h = 1469598103934665603ull;
+  void bytes(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) {
+      h ^= c[i];
+      h *= 1099511628211ull;
+    }
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    const std::uint64_t n = v.size();
+    bytes(&n, sizeof n);
+    if (!v.empty()) bytes(v.data(), v.size() * sizeof(T));
+  }
+};
+
+void write_string(std::ostream& out, const std::string& s) {
+  const std::uint32_t n = static_cast<std::uint32_t>(s.size());
+  out.write(reinterpret_cast<const char*>(&n), sizeof n);
+  out.write(s.data(), n);
+}
+
+}  // namespace
+
+std::uint64_t model_fingerprint(const Model& model) {
+  const State& s = model.state();
+  Fnv f;
+  f.vec(s.x0);
+  f.vec(s.y0);
+  f.vec(s.z0);
+  f.vec(s.radius);
+  f.vec(s.material);
+  for (const auto& name : model.bond_family_names()) {
+    const BondFamily& b = model.find_bond_family(name);
+    f.bytes(name.data(), name.size());
+    f.vec(b.first);
+    f.vec(b.second);
+  }
+  return f.h;
+}
+
+void write_state_file(const fs::path& file, const Model& model, const std::string& label, const std::string& note) {
+  const State& s = model.state();
+  const fs::path tmp = file.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw Error(tmp.string() + ": cannot write the state file");
+    out.write(kMagic, sizeof kMagic);
+    out.write(reinterpret_cast<const char*>(&kFormat), sizeof kFormat);
+    const std::uint64_t n = s.size(), fingerprint = model_fingerprint(model);
+    out.write(reinterpret_cast<const char*>(&n), sizeof n);
+    out.write(reinterpret_cast<const char*>(&fingerprint), sizeof fingerprint);
+    write_string(out, label);
+    write_string(out, note);
+    for (const std::vector<double>* a : {&s.px, &s.py, &s.pz, &s.vx, &s.vy, &s.vz})
+      out.write(reinterpret_cast<const char*>(a->data()), static_cast<std::streamsize>(n * sizeof(double)));
+    if (!out) throw Error(tmp.string() + ": cannot write the state file (disk full?)");
+  }
+  std::error_code ec;
+  fs::rename(tmp, file, ec);
+  if (ec) throw Error(file.string() + ": cannot write the state file: " + ec.message());
+}
+
+namespace {
+void read_header(std::istream& in, const fs::path& file) {
+  if (!in) throw Error(file.string() + ": cannot open the state file");
+  char magic[sizeof kMagic] = {};
+  std::uint32_t format = 0;
+  in.read(magic, sizeof magic);
+  if (!in || std::memcmp(magic, kMagic, sizeof kMagic) != 0)
+    throw Error(file.string() + ": not a myodem state file (written by `myodem run --save-state`)");
+  in.read(reinterpret_cast<char*>(&format), sizeof format);
+  if (!in || format != kFormat)
+    throw Error(file.string() + ": state file format " + std::to_string(format) + ", this myodem reads format " +
+                std::to_string(kFormat));
+}
+}  // namespace
+
+void check_state_file_header(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  read_header(in, file);
+}
+
+std::string read_state_file(const fs::path& file, Model& model) {
+  std::ifstream in(file, std::ios::binary);
+  read_header(in, file);
+  auto fail = [&](const std::string& why) { return Error(file.string() + ": " + why); };
+  std::uint64_t n = 0, fingerprint = 0;
+  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  in.read(reinterpret_cast<char*>(&fingerprint), sizeof fingerprint);
+  auto read_string = [&] {
+    std::uint32_t len = 0;
+    in.read(reinterpret_cast<char*>(&len), sizeof len);
+    if (!in || len > (1u << 20)) throw fail("truncated state file");
+    std::string out(len, '\0');
+    in.read(out.data(), len);
+    return out;
+  };
+  const std::string label = read_string();
+  read_string();  // the note, for a human reader
+  if (!in) throw fail("truncated state file");
+  State& s = model.state();
+  const std::uint64_t fp = model_fingerprint(model);
+  if (n != s.size() || fingerprint != fp) {
+    char hex[2][17];
+    std::snprintf(hex[0], sizeof hex[0], "%016llx", static_cast<unsigned long long>(fingerprint));
+    std::snprintf(hex[1], sizeof hex[1], "%016llx", static_cast<unsigned long long>(fp));
+    throw fail("the state is of another model: it holds " + std::to_string(n) + " elements (model fingerprint " +
+               hex[0] + "), this experiment builds " + std::to_string(s.size()) + " (fingerprint " + hex[1] +
+               "); a state only continues the same model (same builder parameters: resolution, angle, sizes)");
+  }
+  for (std::vector<double>* a : {&s.px, &s.py, &s.pz, &s.vx, &s.vy, &s.vz}) {
+    in.read(reinterpret_cast<char*>(a->data()), static_cast<std::streamsize>(n * sizeof(double)));
+    if (!in) throw fail("truncated state file");
+  }
+  std::fill(s.fx.begin(), s.fx.end(), 0.0);
+  std::fill(s.fy.begin(), s.fy.end(), 0.0);
+  std::fill(s.fz.begin(), s.fz.end(), 0.0);
+  return label;
+}
+
+}  // namespace myodem

@@ -1,0 +1,219 @@
+// `myodem sweep` (points, table, resume, refusals) and the state files it
+// continues a curve with (`myodem run --save-state / --initial-state`,
+// `myodem sweep --continuation`), on the single fiber relaxed to 1e-10 N
+// (a point takes milliseconds).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "test_support.h"
+
+namespace myodem {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_myodem;
+using test::TempDir;
+
+const std::string kFiber = "'" + test::scenario("single_fiber_isometric.xml").string() + "'";
+const std::string kRelax = " --set solver=relax --set load_levels=2 --set force_tolerance=1e-10";
+
+struct Row {
+  std::map<std::string, double> value;
+  std::string status;
+};
+
+// table.csv by the strain column's text ("-0.1", "0", ...)
+std::map<std::string, Row> read_table(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  {
+    std::stringstream header(line);
+    std::string cell;
+    while (std::getline(header, cell, ',')) names.push_back(cell.substr(0, cell.find(' ')));
+  }
+  std::map<std::string, Row> rows;
+  while (std::getline(in, line)) {
+    std::stringstream cells(line);
+    std::string cell, key;
+    Row row;
+    for (std::size_t c = 0; std::getline(cells, cell, ','); ++c) {
+      if (c == 0) key = cell;
+      else if (names[c] == "status") row.status = cell;
+      else row.value[names[c]] = std::stod(cell);
+    }
+    rows[key] = row;
+  }
+  return rows;
+}
+
+nlohmann::json run_json(const fs::path& dir) {
+  std::ifstream in(dir / "run.json");
+  return nlohmann::json::parse(in);
+}
+
+TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
+  TempDir dir("sweep");
+  const std::string args = "sweep " + kFiber + " --vary strain=-0.1:0.1:0.1" + kRelax + " --out '" +
+                           (dir / "s").string() + "'";
+  std::string out;
+  ASSERT_EQ(run_myodem(args, &out), 0) << out;
+  auto rows = read_table(dir / "s" / "table.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  for (const auto& [strain, row] : rows) EXPECT_EQ(row.status, "completed") << strain;
+  // the maximal isometric force of the fiber (equation 1 at 0)
+  EXPECT_NEAR(rows["0"].value["F_global"], 0.3, 1e-6);
+  EXPECT_TRUE(fs::exists(dir / "s" / "force_length.png"));
+
+  // again: nothing is run again, the table is the same
+  const auto written = fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json");
+  ASSERT_EQ(run_myodem(args, &out), 0) << out;
+  EXPECT_NE(out.find("3 points (3 already done)"), std::string::npos) << out;
+  EXPECT_EQ(fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json"), written);
+  EXPECT_EQ(read_table(dir / "s" / "table.csv")["0.1"].value, rows["0.1"].value);
+
+  // the folder holds this sweep, not a continued one: refused, untouched
+  EXPECT_EQ(run_myodem(args + " --continuation stretch", &out), 2) << out;
+  EXPECT_NE(out.find("holds another sweep"), std::string::npos) << out;
+  EXPECT_EQ(fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json"), written);
+}
+
+// The passive branch is elastic here (no contact, no localisation before
+// the activation): a point continued from its neighbour's stretched state
+// reaches the equilibrium an independent point reaches, within the
+// relaxation's tolerance.
+TEST(Sweep, ContinuationGivesTheIndependentPointsForces) {
+  TempDir dir("sweep_cont");
+  const std::string vary = " --vary strain=-0.2:0.2:0.1" + kRelax;
+  std::string out;
+  ASSERT_EQ(run_myodem("sweep " + kFiber + vary + " --out '" + (dir / "plain").string() + "'", &out), 0) << out;
+  ASSERT_EQ(run_myodem("sweep " + kFiber + vary + " --continuation stretch --out '" + (dir / "cont").string() + "'",
+                       &out),
+            0)
+      << out;
+  auto plain = read_table(dir / "plain" / "table.csv");
+  auto cont = read_table(dir / "cont" / "table.csv");
+  ASSERT_EQ(cont.size(), 5u);
+  for (const auto& [strain, row] : plain) {
+    ASSERT_EQ(cont[strain].status, "completed") << strain;
+    for (const char* column : {"F_passive", "F_global"})
+      EXPECT_NEAR(cont[strain].value[column], row.value.at(column), 1e-8) << column << " at strain " << strain;
+  }
+  // the chains: 0 from the built model, +-0.1 from 0, +-0.2 from +-0.1
+  const fs::path points = dir / "cont" / "points";
+  EXPECT_FALSE(run_json(points / "strain=0").contains("initial_state"));
+  const std::map<std::string, std::string> from = {
+      {"0.1", "0"}, {"0.2", "0.1"}, {"-0.1", "0"}, {"-0.2", "-0.1"}};
+  for (const auto& [point, neighbour] : from) {
+    const auto j = run_json(points / ("strain=" + point));
+    ASSERT_TRUE(j.contains("initial_state")) << point;
+    EXPECT_EQ(fs::path(j["initial_state"].get<std::string>()),
+              fs::absolute(points / ("strain=" + neighbour) / "state-stretch.bin").lexically_normal())
+        << point;
+    // the hold went on from the neighbour's strain to this point's
+    EXPECT_DOUBLE_EQ(j["steps"][1]["final"]["hold.strain"].get<double>(), std::stod(point));
+  }
+}
+
+TEST(Sweep, ContinuationDoesNotRunPointsBeyondAFailedOne) {
+  TempDir dir("sweep_fail");
+  // a copy of the scenario whose stretch fails its equilibrium check above
+  // 5% strain (a residual force of 1e-30 N is never reached)
+  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
+  const std::string key = "max_residual_force=\"${max_residual_force}\"/>\n  <Step label=\"activate\"";
+  const auto at = xml.find(key);
+  ASSERT_NE(at, std::string::npos);
+  xml.replace(at, std::string("max_residual_force=\"${max_residual_force}\"").size(),
+              "max_residual_force=\"${strain} > 0.05 ? 1e-30 : 0\"");
+  test::write_text(dir / "fiber.xml", xml);
+  std::string out;
+  EXPECT_EQ(run_myodem("sweep '" + (dir / "fiber.xml").string() + "' --vary strain=-0.1:0.2:0.1" + kRelax +
+                           " --continuation stretch --out '" + (dir / "s").string() + "'",
+                       &out),
+            1)
+      << out;
+  EXPECT_NE(out.find("strain=0.2 (not run: it continues from strain=0.1, which failed before the end of step "
+                     "'stretch')"),
+            std::string::npos)
+      << out;
+  auto rows = read_table(dir / "s" / "table.csv");
+  EXPECT_EQ(rows["-0.1"].status, "completed");
+  EXPECT_EQ(rows["0"].status, "completed");
+  EXPECT_EQ(rows["0.1"].status, "failed");
+  EXPECT_EQ(rows["0.2"].status, "missing");
+  EXPECT_TRUE(std::isnan(rows["0.1"].value["F_active"]));  // a failed row is nan, the table still written
+}
+
+TEST(Sweep, ContinuationRefusesAnUnknownStepAndDecreasingValues) {
+  TempDir dir("sweep_bad");
+  std::string out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1 --continuation strech --out '" +
+                           (dir / "a").string() + "'",
+                       &out),
+            2);
+  EXPECT_NE(out.find("has no step 'strech' (did you mean 'stretch'?)"), std::string::npos) << out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0.1,0 --continuation stretch --out '" +
+                           (dir / "b").string() + "'",
+                       &out),
+            2);
+  EXPECT_NE(out.find("the values of --vary must increase"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "a"));
+  EXPECT_FALSE(fs::exists(dir / "b"));
+}
+
+TEST(StateFile, AStateOnlyContinuesItsOwnModel) {
+  TempDir dir("state");
+  std::string out;
+  ASSERT_EQ(run_myodem("run " + kFiber + kRelax + " --set strain=0.1 --quiet --save-state stretch --out '" +
+                           (dir / "a").string() + "'",
+                       &out),
+            0)
+      << out;
+  const fs::path state = dir / "a" / "state-stretch.bin";
+  ASSERT_TRUE(fs::exists(state));
+  // the same model at the same strain: the stretch has nothing left to do
+  ASSERT_EQ(run_myodem("run " + kFiber + kRelax + " --set strain=0.1 --quiet --initial-state '" + state.string() +
+                           "' --out '" + (dir / "b").string() + "'",
+                       &out),
+            0)
+      << out;
+  // (both are equilibria to the tolerance, 1e-10 N on each free element:
+  // the second stretch iterates on from the first's; 1e-9 N is ten times it)
+  const auto a = run_json(dir / "a"), b = run_json(dir / "b");
+  EXPECT_DOUBLE_EQ(b["steps"][1]["final"]["hold.strain"].get<double>(), 0.1);
+  EXPECT_NEAR(b["steps"][1]["final"]["hold.reaction"].get<double>(),
+              a["steps"][1]["final"]["hold.reaction"].get<double>(), 1e-9);
+  EXPECT_NEAR(b["steps"][2]["final"]["hold.reaction"].get<double>(),
+              a["steps"][2]["final"]["hold.reaction"].get<double>(), 1e-9);
+
+  // another model (other spheres): the run fails and says why
+  EXPECT_EQ(run_myodem("run " + kFiber + kRelax + " --set element_radius=0.5e-3 --quiet --initial-state '" +
+                           state.string() + "' --out '" + (dir / "c").string() + "'",
+                       &out),
+            1);
+  EXPECT_NE(out.find("the state is of another model"), std::string::npos) << out;
+  // not a state file, an unknown step: refused before a run folder is made
+  test::write_text(dir / "junk.bin", "not a state");
+  EXPECT_EQ(run_myodem("run " + kFiber + " --initial-state '" + (dir / "junk.bin").string() + "' --out '" +
+                           (dir / "d").string() + "'",
+                       &out),
+            2);
+  EXPECT_NE(out.find("not a myodem state file"), std::string::npos) << out;
+  EXPECT_EQ(run_myodem("run " + kFiber + " --save-state strech --out '" + (dir / "e").string() + "'", &out), 2);
+  EXPECT_NE(out.find("has no step 'strech' (did you mean 'stretch'?)"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "d"));
+  EXPECT_FALSE(fs::exists(dir / "e"));
+}
+
+}  // namespace
+}  // namespace myodem
