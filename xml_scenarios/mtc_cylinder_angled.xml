@@ -31,6 +31,7 @@
   <Param name="max_residual_force" value="0" unit="N" doc="fail a run whose largest net force on a free element exceeds this at a step's end (0: no check)"/>
   <Param name="solver" value="dynamic" doc="dynamic (explicit time integration), relax (dynamic relaxation) or newton (Newton-Raphson at each load level)"/>
   <Param name="load_levels" value="10" unit="1" doc="relax, newton: load levels per step"/>
+  <Param name="stretch_levels" value="${load_levels}" unit="1" doc="relax, newton: load levels of the stretch (1 suits a curve continued point to point, myodem sweep --continuation stretch)"/>
   <Param name="force_tolerance" value="1e-6" unit="N" doc="relax, newton: equilibrium when max |f| on a free element is below this"/>
   <Param name="max_iterations" value="1000000" unit="1" doc="relax: iterations allowed per load level"/>
 
@@ -55,7 +56,7 @@
   <ModelPicture file="model.png" hide="epimysium" title="${title}"/>
 
   <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"
-        solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_iterations="${max_iterations}"/>
+        solver="${solver}" load_levels="${stretch_levels}" force_tolerance="${force_tolerance}" max_iterations="${max_iterations}"/>
   <Step label="activate" duration="${ramp_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"
         solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_iterations="${max_iterations}"/>
 

@@ -25,6 +25,7 @@
   <Param name="damping" value="2000" unit="1/s" doc="global viscous damping"/>
   <Param name="solver" value="dynamic" doc="dynamic (explicit time integration), relax (dynamic relaxation to equilibrium per load level) or newton (Newton-Raphson per load level)"/>
   <Param name="load_levels" value="10" unit="1" doc="relax: load levels per step"/>
+  <Param name="stretch_levels" value="${load_levels}" unit="1" doc="relax, newton: load levels of the stretch (1 suits a curve continued point to point, myodem sweep --continuation stretch)"/>
   <Param name="force_tolerance" value="1e-10" unit="N" doc="relax: residual force tolerance"/>
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a point whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
   <Param name="max_residual_force" value="0" unit="N" doc="fail a run whose largest net force on a free element exceeds this at a step's end (0: no check)"/>
@@ -42,7 +43,7 @@
   <ForceSensor file="force.csv" every="20000"
                quantities="hold.reaction,hold.strain,fiber.strain,alpha,kinetic_energy,elastic_energy,quasi_static"/>
 
-  <Step label="stretch" duration="${stretch_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
+  <Step label="stretch" duration="${stretch_duration}+${settle}" solver="${solver}" load_levels="${stretch_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
   <Step label="activate" duration="${ramp_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
 
   <SweepTable>

@@ -10,6 +10,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
 
 #include "test_support.h"
 
@@ -157,6 +161,48 @@ TEST(QuasiStaticGuard, ACreepingModelFailsTheResidualForceGuard) {
 }
 
 INSTANTIATE_TEST_SUITE_P(CoarsePennate, QuasiStaticPennate, ::testing::Values(-0.1, 0.0, 0.1));
+
+// A curve continued point to point (myodem sweep --continuation stretch:
+// each point starts from its neighbour's passive state, the stretch in one
+// load level) against an independent relaxed point at +10%, reached through
+// 0 and +5%; the same tolerance as above (the independent relaxation is
+// itself checked against the dynamic run there). The tension side only:
+// on the compressed side the continued stretch of this coarse model from
+// -5% to -10% does not converge in 1e6 iterations (max |f| 3.3e-4 N), and
+// at 100 fibers the continued -10% point lands on another equilibrium
+// (bench/README.md, "A continued curve").
+TEST(ContinuedCurve, CoarsePennateFollowsTheIndependentRelaxedPoints) {
+  test::TempDir dir{"qscont"};
+  auto relax = coarse_pennate(kPennateReference);
+  relax["solver"] = "relax";
+  relax["load_levels"] = "4";
+  relax["force_tolerance"] = "1e-4";
+  std::string sets;
+  for (const auto& [name, value] : relax) sets += " --set " + name + "=" + value;
+  std::string out;
+  ASSERT_EQ(test::run_myodem("sweep '" + test::scenario("pennate_mtc.xml").string() +
+                                 "' --vary strain=0:0.1:0.05 --continuation stretch --set stretch_levels=1" + sets +
+                                 " -j 2 --out '" + (dir / "curve").string() + "'",
+                             &out),
+            0)
+      << out;
+  std::ifstream table(dir / "curve" / "table.csv");
+  std::string line;
+  std::getline(table, line);
+  ASSERT_EQ(line.rfind("strain [1],F_passive [N],F_global [N]", 0), 0u) << line;
+  std::map<std::string, Forces> continued;
+  while (std::getline(table, line)) {
+    std::stringstream cells(line);
+    std::string strain, passive, global;
+    std::getline(cells, strain, ',');
+    std::getline(cells, passive, ',');
+    std::getline(cells, global, ',');
+    continued[strain] = {std::stod(passive), std::stod(global)};
+  }
+  ASSERT_EQ(continued.size(), 3u);
+  const Forces independent = run_point(dir, "relax", 0.1, relax, "pennate_mtc.xml");
+  expect_close(independent, continued["0.1"], "continued to +10%", kPennateFloor);
+}
 
 TEST(QuasiStaticGuard, TooFastARampFailsTheRun) {
   test::TempDir dir{"guard"};

@@ -1,0 +1,101 @@
+#!/usr/bin/env python3
+"""Cost of a force/length curve of the 20-degree pennate MTC, relaxed.
+
+Runs `myodem sweep xml_scenarios/pennate_mtc.xml` over a strain grid with the
+relaxation protocol of bench/README.md (0.1 mN, 4 load levels for the
+activation) and prints, per point, the relaxation iterations of the stretch
+and of the activation, F_passive, F_global and the point's wall time, then the
+totals and the sweep's own wall time.
+
+  --continuation   each point starts from its neighbour's passive state
+                   (myodem sweep --continuation stretch), the stretch in one
+                   load level; without it every point is stretched from the
+                   built model in 4 levels (the independent points)
+
+Iterations do not drift with the machine; wall times do (quote them from one
+run, two cores, nothing else running).
+
+  python3 bench/curve_cost.py --build build --resolution medium \\
+      --vary strain=-0.1:0.1:0.01 --continuation --out /tmp/curve_cont
+"""
+import argparse
+import glob
+import json
+import os
+import subprocess
+import sys
+import time
+
+RESOLUTIONS = {
+    # fibers, element radius (m), contact skin (m)
+    "coarse": ("24", "1e-3", "0"),
+    "medium": ("100", "0.5e-3", "5e-4"),
+    "paper": ("400", "0.3e-3", "3e-4"),
+}
+
+
+def summary(folder):
+    rows = []
+    for d in glob.glob(os.path.join(folder, "points", "*")):
+        try:
+            with open(os.path.join(d, "run.json")) as f:
+                j = json.load(f)
+        except (OSError, ValueError):
+            continue
+        value = float(d.rsplit("=", 1)[1])
+        steps = {s["label"]: s for s in j["steps"] if s["kind"] == "time"}
+
+        def get(label, key, default=0):
+            return steps[label].get(key, default) if label in steps else default
+
+        def force(label):
+            return steps[label]["final"].get("hold.reaction", float("nan")) if label in steps else float("nan")
+
+        rows.append((value, j["status"], get("stretch", "relaxation_iterations"),
+                     get("activate", "relaxation_iterations"), force("stretch"), force("activate"),
+                     get("stretch", "wall_seconds") + get("activate", "wall_seconds"), "initial_state" in j))
+    rows.sort()
+    return rows
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--resolution", choices=sorted(RESOLUTIONS), default="medium")
+    ap.add_argument("--vary", default="strain=-0.1:0.1:0.01")
+    ap.add_argument("--continuation", action="store_true")
+    ap.add_argument("--jobs", default="2")
+    ap.add_argument("--out", required=True, help="sweep folder (resumed if it holds this sweep)")
+    ap.add_argument("--summary-only", action="store_true", help="only print the summary of --out")
+    a = ap.parse_args()
+    fibers, radius, skin = RESOLUTIONS[a.resolution]
+    here = os.path.dirname(os.path.abspath(__file__))
+    scenario = os.path.join(here, "..", "xml_scenarios", "pennate_mtc.xml")
+    cmd = [os.path.join(a.build, "bin", "myodem"), "sweep", scenario, "--vary", a.vary, "--out", a.out, "-j", a.jobs]
+    for s in ("fibers=" + fibers, "element_radius=" + radius, "contact_skin=" + skin, "solver=relax",
+              "load_levels=4", "force_tolerance=1e-4", "stretch_duration=0.05", "settle=0", "ramp_duration=0.1"):
+        cmd += ["--set", s]
+    if a.continuation:
+        cmd += ["--set", "stretch_levels=1", "--continuation", "stretch"]
+    wall = None
+    if not a.summary_only:
+        print(" ".join(cmd), flush=True)
+        t0 = time.monotonic()
+        rc = subprocess.call(cmd)
+        wall = time.monotonic() - t0
+        if rc not in (0, 1):
+            sys.exit(rc)
+    rows = summary(a.out)
+    print("%8s %-9s %10s %10s %11s %11s %8s %s" % ("strain", "status", "stretch_it", "activ_it", "F_passive",
+                                                  "F_global", "wall_s", "from"))
+    for v, status, si, ai, fp, fg, w, continued in rows:
+        print("%8.3f %-9s %10d %10d %11.4f %11.4f %8.1f %s" % (v, status, si, ai, fp, fg, w,
+                                                              "neighbour" if continued else "built"))
+    print("points %d, stretch iterations %d, activation iterations %d, point wall times summed %.0f s" %
+          (len(rows), sum(r[2] for r in rows), sum(r[3] for r in rows), sum(r[6] for r in rows)))
+    if wall is not None:
+        print("sweep wall time %.0f s (%s jobs)" % (wall, a.jobs))
+
+
+if __name__ == "__main__":
+    main()
