@@ -250,8 +250,10 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
     ended[k] = 1;
     failures.push_back(point_name(o.variable, o.values[k]) + " (" + why + ")");
   };
-  // where a waiting point may start from: "" if it need not wait, the
-  // state file once its predecessor has written it; nullopt: not yet
+  // whether a waiting point can start: now (from the built model, or from
+  // its predecessor's state file, set in `state`, once written), later (the
+  // predecessor still runs that step), or never (it ended without the
+  // state: `why` says so)
   enum class Ready { kNow, kLater, kNever };
   auto readiness = [&](std::size_t k, fs::path& state, std::string& why) {
     const std::size_t p = predecessor[k];
