@@ -36,23 +36,26 @@ struct FiberAngles {
   // angle (deg, in [0, 90]) between the line first -> last and the axis; the
   // sign of the direction does not matter. atan2 of the perpendicular and
   // axial parts is accurate near 0 and 90 deg, where acos is not.
-  double angle(std::size_t f) const {
+  // (`built`: in the model as built, State::x0, instead of now)
+  double angle(std::size_t f, bool built = false) const {
     const myodem::State& s = model->state();
-    const double d[3] = {s.px[last[f]] - s.px[first[f]], s.py[last[f]] - s.py[first[f]],
-                         s.pz[last[f]] - s.pz[first[f]]};
+    const auto& x = built ? s.x0 : s.px;
+    const auto& y = built ? s.y0 : s.py;
+    const auto& z = built ? s.z0 : s.pz;
+    const double d[3] = {x[last[f]] - x[first[f]], y[last[f]] - y[first[f]], z[last[f]] - z[first[f]]};
     const double along = std::fabs(d[axis]);
     const double a = d[(axis + 1) % 3], b = d[(axis + 2) % 3];
     const double across = std::sqrt(a * a + b * b);
     return std::atan2(across, along) * kDegreesPerRadian;
   }
 
-  AngleStats stats() const {
+  AngleStats stats(bool built = false) const {
     AngleStats out;
     out.min = INFINITY;
     out.max = -INFINITY;
     double sum = 0.0;
     for (std::size_t f = 0; f < first.size(); ++f) {
-      const double a = angle(f);
+      const double a = angle(f, built);
       sum += a;
       out.min = std::min(out.min, a);
       out.max = std::max(out.max, a);
@@ -101,7 +104,8 @@ class PennationSensor final : public myodem::Plugin {
       angles->first.push_back(a);
       angles->last.push_back(b);
     }
-    const double initial = angles->stats().mean;
+    // as built: the same as now, unless the run starts from a saved state
+    const double initial = angles->stats(true).mean;
     std::shared_ptr<const FiberAngles> shared = angles;
     const std::string axis(1, "xyz"[config_.axis]);
     const std::string count = std::to_string(fibers.size());
@@ -116,7 +120,7 @@ class PennationSensor final : public myodem::Plugin {
                        "largest fiber angle to the " + axis + " axis (PennationSensor)",
                        [shared] { return shared->stats().max; }});
     ctx.model.publish({config_.name + ".initial_mean_angle", "deg",
-                       "mean fiber angle to the " + axis + " axis when the sensor started (PennationSensor)",
+                       "mean fiber angle to the " + axis + " axis in the model as built (PennationSensor)",
                        [initial] { return initial; }});
   }
 
@@ -135,7 +139,7 @@ myodem::PluginDescriptor descriptor() {
       "matter). Publishes <name>.mean_angle, <name>.min_angle, "
       "<name>.max_angle, computed when read (a ForceSensor samples them, "
       "nothing is done per time step), and <name>.initial_mean_angle, the "
-      "mean when the sensor started. A model without fibers is an error.";
+      "mean in the model as built (State::x0). A model without fibers is an error.";
   d.phases = myodem::kEndOfStep;
   d.params = {
       myodem::string_param("name", "pennation", "prefix of the published quantities"),
