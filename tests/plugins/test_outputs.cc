@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "state_file.h"
 #include "test_support.h"
 
 namespace myodem {
@@ -507,6 +508,30 @@ TEST_F(Outputs, PennationSensorMeasuresAnInclinedFiber) {
   EXPECT_NEAR(model.quantity("pennation.mean_angle").value(), 30.0, 1e-9);
   EXPECT_NEAR(model.quantity("pennation.max_angle").value(), 30.0, 1e-9);
   EXPECT_EQ(model.quantity("pennation.initial_mean_angle").value(), 0.0);
+}
+
+TEST_F(Outputs, PennationSensorsInitialAngleIsTheBuiltOneInARunFromAState) {
+  // a state of the fiber with its last element moved sideways (30 deg),
+  // then a run of the same experiment from it: the angle now is the
+  // state's, the initial one the model's as built
+  auto first = run(fiber_with_sensor("z", "z"), "first");
+  ASSERT_EQ(first.record().status, "completed") << first.record().message;
+  Model& model = first.model();
+  const auto& chain = model.fibers().at(0);
+  State& s = model.state();
+  s.px[chain.back()] = s.px[chain.front()] + (s.pz[chain.back()] - s.pz[chain.front()]) * std::tan(M_PI / 6);
+  write_state_file(dir / "tilted.bin", model, "hold", "test");
+
+  auto experiment = load_experiment(dir / "first.xml", {}, test::registry());
+  fs::create_directories(dir / "second");
+  RunOptions options;
+  options.run_dir = dir / "second";
+  options.progress = nullptr;
+  options.initial_state = dir / "tilted.bin";
+  Simulation second(*experiment, options);
+  ASSERT_EQ(second.run().status, "completed") << second.record().message;
+  EXPECT_NEAR(second.model().quantity("pennation.mean_angle").value(), 30.0, 1e-9);
+  EXPECT_EQ(second.model().quantity("pennation.initial_mean_angle").value(), 0.0);
 }
 
 TEST_F(Outputs, PennationSensorRefusesAModelWithoutFibers) {
