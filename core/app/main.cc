@@ -170,17 +170,8 @@ int main(int argc, char** argv) {
     // run
     auto experiment = load_experiment(run_file, parse_sets(run_sets), registry);
     // the state options are checked before the run folder is made
-    for (const auto& label : run_save_state) {
-      const auto& steps = experiment->steps;
-      if (std::none_of(steps.begin(), steps.end(), [&](const StepSpec& st) { return st.label == label; })) {
-        std::vector<std::string> labels;
-        for (const auto& st : steps) labels.push_back(st.label);
-        std::string list;
-        for (const auto& l : labels) list += (list.empty() ? "" : ", ") + l;
-        throw Error("--save-state " + label + ": " + run_file + " has no step '" + label + "'" +
-                    did_you_mean(label, labels) + " (its steps: " + list + ")");
-      }
-    }
+    for (const auto& label : run_save_state)
+      if (!experiment->step(label)) throw Error("--save-state " + label + ": " + experiment->no_step_message(label));
     if (!run_initial_state.empty()) {
       const auto& steps = experiment->steps;
       if (std::none_of(steps.begin(), steps.end(), [](const StepSpec& st) { return st.timed; }))

@@ -25,6 +25,22 @@ const ParamDecl* Experiment::param(const std::string& name) const {
   return nullptr;
 }
 
+const StepSpec* Experiment::step(const std::string& label) const {
+  for (const auto& st : steps)
+    if (st.label == label) return &st;
+  return nullptr;
+}
+
+std::string Experiment::no_step_message(const std::string& label) const {
+  std::vector<std::string> labels;
+  std::string list;
+  for (const auto& st : steps) {
+    labels.push_back(st.label);
+    list += (list.empty() ? "" : ", ") + st.label;
+  }
+  return file.string() + " has no step '" + label + "'" + did_you_mean(label, labels) + " (its steps: " + list + ")";
+}
+
 std::map<std::string, double> Experiment::numeric_params() const {
   std::map<std::string, double> values;
   for (const auto& p : params) {

@@ -104,6 +104,10 @@ struct Experiment {
 
   const ParamDecl* param(const std::string& name) const;
   std::map<std::string, double> numeric_params() const;
+  // the step labelled `label`, or null
+  const StepSpec* step(const std::string& label) const;
+  // "FILE has no step 'x' (did you mean 'y'?) (its steps: a, b, c)"
+  std::string no_step_message(const std::string& label) const;
 };
 
 // Reads and validates `file`. `overrides` are --set name=value pairs; an

@@ -146,14 +146,8 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
   const std::size_t none = o.values.size();
   std::vector<std::size_t> predecessor(o.values.size(), none);
   if (!o.continuation.empty()) {
-    const auto& steps = experiment->steps;
-    const auto step = std::find_if(steps.begin(), steps.end(),
-                                   [&](const StepSpec& st) { return st.label == o.continuation; });
-    std::vector<std::string> labels;
-    for (const auto& st : steps) labels.push_back(st.label);
-    if (step == steps.end())
-      throw Error("--continuation " + o.continuation + ": " + o.experiment_file.string() + " has no step '" +
-                  o.continuation + "'" + did_you_mean(o.continuation, labels));
+    const StepSpec* step = experiment->step(o.continuation);
+    if (!step) throw Error("--continuation " + o.continuation + ": " + experiment->no_step_message(o.continuation));
     if (!step->timed)
       throw Error("--continuation " + o.continuation + ": step '" + o.continuation +
                   "' is a build step; continue from a time step (e.g. the stretch)");
@@ -202,11 +196,14 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
 
   const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
   std::vector<std::size_t> todo;
+  std::vector<char> ended(o.values.size(), 0);  // completed before, or ended in this sweep
   auto point_dir = [&](std::size_t k) { return result.folder / "points" / point_name(o.variable, o.values[k]); };
   for (std::size_t k = 0; k < o.values.size(); ++k) {
     const fs::path dir = point_dir(k);
-    if (point_status(dir) == "completed") ++result.skipped;
-    else {
+    if (point_status(dir) == "completed") {
+      ++result.skipped;
+      ended[k] = 1;
+    } else {
       todo.push_back(k);
       // a state left by an earlier, unfinished attempt is not this run's
       if (!o.continuation.empty()) fs::remove(state_file_of(dir, o.continuation), ec);
@@ -225,9 +222,6 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
 
   std::vector<Child> running;
   std::vector<std::size_t> waiting = todo;  // not started yet, in start order
-  std::vector<char> ended(o.values.size(), 0);  // ended this sweep (completed or failed)
-  for (std::size_t k = 0; k < o.values.size(); ++k)
-    if (std::find(todo.begin(), todo.end(), k) == todo.end()) ended[k] = 1;  // completed before
   const auto start = std::chrono::steady_clock::now();
   auto last_print = start - std::chrono::hours(1);
   std::size_t finished = 0;
