@@ -26,36 +26,7 @@ using test::TempDir;
 const std::string kFiber = "'" + test::scenario("single_fiber_isometric.xml").string() + "'";
 const std::string kRelax = " --set solver=relax --set load_levels=2 --set force_tolerance=1e-10";
 
-struct Row {
-  std::map<std::string, double> value;
-  std::string status;
-};
-
-// table.csv by the strain column's text ("-0.1", "0", ...)
-std::map<std::string, Row> read_table(const fs::path& file) {
-  std::ifstream in(file);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> names;
-  {
-    std::stringstream header(line);
-    std::string cell;
-    while (std::getline(header, cell, ',')) names.push_back(cell.substr(0, cell.find(' ')));
-  }
-  std::map<std::string, Row> rows;
-  while (std::getline(in, line)) {
-    std::stringstream cells(line);
-    std::string cell, key;
-    Row row;
-    for (std::size_t c = 0; std::getline(cells, cell, ','); ++c) {
-      if (c == 0) key = cell;
-      else if (names[c] == "status") row.status = cell;
-      else row.value[names[c]] = std::stod(cell);
-    }
-    rows[key] = row;
-  }
-  return rows;
-}
+using test::read_sweep_table;
 
 nlohmann::json run_json(const fs::path& dir) {
   std::ifstream in(dir / "run.json");
@@ -68,7 +39,7 @@ TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
                            (dir / "s").string() + "'";
   std::string out;
   ASSERT_EQ(run_myodem(args, &out), 0) << out;
-  auto rows = read_table(dir / "s" / "table.csv");
+  auto rows = read_sweep_table(dir / "s" / "table.csv");
   ASSERT_EQ(rows.size(), 3u);
   for (const auto& [strain, row] : rows) EXPECT_EQ(row.status, "completed") << strain;
   // the maximal isometric force of the fiber (equation 1 at 0)
@@ -80,7 +51,7 @@ TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
   ASSERT_EQ(run_myodem(args, &out), 0) << out;
   EXPECT_NE(out.find("3 points (3 already done)"), std::string::npos) << out;
   EXPECT_EQ(fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json"), written);
-  EXPECT_EQ(read_table(dir / "s" / "table.csv")["0.1"].value, rows["0.1"].value);
+  EXPECT_EQ(read_sweep_table(dir / "s" / "table.csv")["0.1"].value, rows["0.1"].value);
 
   // the folder holds this sweep, not a continued one: refused, untouched
   EXPECT_EQ(run_myodem(args + " --continuation stretch", &out), 2) << out;
@@ -101,8 +72,8 @@ TEST(Sweep, ContinuationGivesTheIndependentPointsForces) {
                        &out),
             0)
       << out;
-  auto plain = read_table(dir / "plain" / "table.csv");
-  auto cont = read_table(dir / "cont" / "table.csv");
+  auto plain = read_sweep_table(dir / "plain" / "table.csv");
+  auto cont = read_sweep_table(dir / "cont" / "table.csv");
   ASSERT_EQ(cont.size(), 5u);
   for (const auto& [strain, row] : plain) {
     ASSERT_EQ(cont[strain].status, "completed") << strain;
@@ -146,7 +117,7 @@ TEST(Sweep, ContinuationDoesNotRunPointsBeyondAFailedOne) {
                      "'stretch')"),
             std::string::npos)
       << out;
-  auto rows = read_table(dir / "s" / "table.csv");
+  auto rows = read_sweep_table(dir / "s" / "table.csv");
   EXPECT_EQ(rows["-0.1"].status, "completed");
   EXPECT_EQ(rows["0"].status, "completed");
   EXPECT_EQ(rows["0.1"].status, "failed");

@@ -186,18 +186,11 @@ TEST(ContinuedCurve, CoarsePennateFollowsTheIndependentRelaxedPoints) {
                              &out),
             0)
       << out;
-  std::ifstream table(dir / "curve" / "table.csv");
-  std::string line;
-  std::getline(table, line);
-  ASSERT_EQ(line.rfind("strain [1],F_passive [N],F_global [N]", 0), 0u) << line;
+  const auto table = test::read_sweep_table(dir / "curve" / "table.csv");
   std::map<std::string, Forces> continued;
-  while (std::getline(table, line)) {
-    std::stringstream cells(line);
-    std::string strain, passive, global;
-    std::getline(cells, strain, ',');
-    std::getline(cells, passive, ',');
-    std::getline(cells, global, ',');
-    continued[strain] = {std::stod(passive), std::stod(global)};
+  for (const auto& [strain, row] : table) {
+    ASSERT_TRUE(row.value.count("F_passive") && row.value.count("F_global")) << "table.csv columns";
+    continued[strain] = {row.value.at("F_passive"), row.value.at("F_global")};
   }
   ASSERT_EQ(continued.size(), 3u);
   const Forces independent = run_point(dir, "relax", 0.1, relax, "pennate_mtc.xml");

@@ -81,4 +81,29 @@ int run_myodem(const std::string& args, std::string* output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
+std::map<std::string, SweepRow> read_sweep_table(const fs::path& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> names;
+  {
+    std::stringstream header(line);
+    std::string cell;
+    while (std::getline(header, cell, ',')) names.push_back(cell.substr(0, cell.find(' ')));
+  }
+  std::map<std::string, SweepRow> rows;
+  while (std::getline(in, line)) {
+    std::stringstream cells(line);
+    std::string cell, key;
+    SweepRow row;
+    for (std::size_t c = 0; std::getline(cells, cell, ','); ++c) {
+      if (c == 0) key = cell;
+      else if (c < names.size() && names[c] == "status") row.status = cell;
+      else if (c < names.size()) row.value[names[c]] = std::stod(cell);
+    }
+    rows[key] = row;
+  }
+  return rows;
+}
+
 }  // namespace myodem::test

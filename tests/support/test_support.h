@@ -6,6 +6,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "experiment.h"
 #include "registry.h"
@@ -48,6 +49,15 @@ struct Run {
 };
 Run run_experiment(const std::filesystem::path& file, const std::map<std::string, std::string>& overrides,
                    const std::filesystem::path& run_dir, int threads = 1);
+
+// A sweep's table.csv: each row by its first column's text ("-0.1", "0",
+// ...), the numbers by column name (the header's name without its unit),
+// the status column as text.
+struct SweepRow {
+  std::map<std::string, double> value;
+  std::string status;
+};
+std::map<std::string, SweepRow> read_sweep_table(const std::filesystem::path& file);
 
 // Runs the myodem executable with `args` (shell-quoted by the caller),
 // returns the exit status; output goes to `output` if given.
