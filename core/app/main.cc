@@ -94,7 +94,11 @@ int main(int argc, char** argv) {
   sweep->add_option("--jobs,-j", sweep_jobs, "points run at once (default: the number of cores)");
   sweep->add_flag("--force", sweep_force, "discard the folder's earlier points and start again");
   sweep->add_flag("--table-only", sweep_table_only, "only rebuild table.csv and the plots from the points there");
-  std::string sweep_continuation;
+  std::string sweep_continuation, sweep_by;
+  sweep->add_option("--by", sweep_by,
+                    "name=v1,v2,... (or from:to:step): a family of curves, one sweep of --vary per value of this "
+                    "parameter, in OUT/name=v; then OUT/table.csv with every curve and one plot per column with a "
+                    "line per curve");
   sweep->add_option("--continuation", sweep_continuation,
                     "step label (e.g. stretch): start each point from the state its neighbour nearer the value of "
                     "smallest magnitude reached at the end of that step (a curve continued along its passive branch)");
@@ -161,7 +165,15 @@ int main(int argc, char** argv) {
       o.self_executable = self_executable(argv[0]);
       o.terminal = isatty(STDOUT_FILENO);
       o.continuation = sweep_continuation;
-      const SweepResult r = sweep_table_only ? tabulate_sweep(o, registry) : run_sweep(o, registry);
+      SweepResult r;
+      if (!sweep_by.empty()) {
+        std::string by;
+        std::vector<double> by_values;
+        parse_vary(sweep_by, by, by_values, "--by");
+        r = run_sweep_family(o, by, by_values, registry, sweep_table_only);
+      } else {
+        r = sweep_table_only ? tabulate_sweep(o, registry) : run_sweep(o, registry);
+      }
       std::printf("points: %d, completed: %d, failed: %d\n", r.points, r.completed, r.points - r.completed);
       std::printf("table: %s\n", r.table.string().c_str());
       for (const auto& p : r.plots) std::printf("plot:  %s\n", p.string().c_str());

@@ -29,7 +29,7 @@ namespace myodem {
 
 namespace fs = std::filesystem;
 
-void parse_vary(const std::string& text, std::string& variable, std::vector<double>& values) {
+void parse_vary(const std::string& text, std::string& variable, std::vector<double>& values, const std::string& option) {
   const auto [name, spec] = parse_assignment(text);
   variable = name;
   values.clear();
@@ -37,7 +37,7 @@ void parse_vary(const std::string& text, std::string& variable, std::vector<doub
     try {
       return evaluate_number(t);
     } catch (const Error& e) {
-      throw Error("--vary " + text + ": " + e.what());
+      throw Error(option + " " + text + ": " + e.what());
     }
   };
   if (spec.find(':') != std::string::npos) {
@@ -45,12 +45,12 @@ void parse_vary(const std::string& text, std::string& variable, std::vector<doub
     std::stringstream in(spec);
     std::string item;
     while (std::getline(in, item, ':')) parts.push_back(item);
-    if (parts.size() != 3) throw Error("--vary " + text + ": expected name=from:to:step");
+    if (parts.size() != 3) throw Error(option + " " + text + ": expected name=from:to:step");
     const double from = number(parts[0]), to = number(parts[1]), step = number(parts[2]);
-    if (!(step > 0)) throw Error("--vary " + text + ": step must be > 0");
-    if (to < from) throw Error("--vary " + text + ": 'to' must be >= 'from'");
+    if (!(step > 0)) throw Error(option + " " + text + ": step must be > 0");
+    if (to < from) throw Error(option + " " + text + ": 'to' must be >= 'from'");
     const auto count = static_cast<long>(std::floor((to - from) / step + 1e-9)) + 1;
-    if (count > 100000) throw Error("--vary " + text + ": more than 100000 points");
+    if (count > 100000) throw Error(option + " " + text + ": more than 100000 points");
     for (long k = 0; k < count; ++k) {
       // 12 decimals: 0.1 is written 0.1, not 0.10000000000000001
       double v = std::round((from + k * step) * 1e12) / 1e12;
@@ -62,7 +62,7 @@ void parse_vary(const std::string& text, std::string& variable, std::vector<doub
     std::string item;
     while (std::getline(in, item, ',')) values.push_back(number(item));
   }
-  if (values.empty()) throw Error("--vary " + text + ": no values");
+  if (values.empty()) throw Error(option + " " + text + ": no values");
 }
 
 namespace {
@@ -325,11 +325,36 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
   return result;
 }
 
-SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
+namespace {
+// A sweep's table in memory: the columns of <SweepTable> (or every final
+// quantity of the last step), one row per value, and each point's status.
+struct CollectedTable {
+  std::unique_ptr<Experiment> experiment;
+  std::vector<TableColumn> columns;
+  std::vector<std::vector<double>> rows;
+  std::vector<std::string> statuses;
+};
+
+// the value of column `name` in each row (nan if the sweep has no such column)
+std::vector<double> column_values(const CollectedTable& t, const std::string& name) {
+  const auto c = std::find_if(t.columns.begin(), t.columns.end(), [&](const TableColumn& col) { return col.name == name; });
+  std::vector<double> out;
+  for (const auto& row : t.rows) out.push_back(c == t.columns.end() ? NAN : row[c - t.columns.begin()]);
+  return out;
+}
+
+std::string unit_of(const Experiment& e, const std::string& param) {
+  const ParamDecl* decl = e.param(param);
+  return decl && !decl->unit.empty() ? decl->unit : "1";
+}
+}  // namespace
+
+static CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, SweepResult& result) {
   auto overrides = o.overrides;
   overrides[o.variable] = format_number(o.values.front());
-  auto experiment = load_experiment(o.experiment_file, overrides, registry);
-  SweepResult result;
+  CollectedTable t;
+  t.experiment = load_experiment(o.experiment_file, overrides, registry);
+  const auto& experiment = t.experiment;
   result.folder = o.out.empty() ? default_folder(*experiment, o.variable) : o.out;
   result.points = static_cast<int>(o.values.size());
 
@@ -347,8 +372,8 @@ SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
     }
   }
   const auto params = experiment->numeric_params();
-  std::vector<std::vector<double>> rows;
-  std::vector<std::string> statuses;
+  auto& rows = t.rows;
+  auto& statuses = t.statuses;
   for (double v : o.values) {
     std::vector<double> row;
     const fs::path dir = result.folder / "points" / point_name(o.variable, v);
@@ -381,12 +406,23 @@ SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
     }
     rows.push_back(row);
   }
+  t.columns = columns;
+  return t;
+}
+
+SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
+  SweepResult result;
+  const CollectedTable t = collect_table(o, registry, result);
+  const auto& experiment = t.experiment;
+  const auto& columns = t.columns;
+  const auto& rows = t.rows;
+  const auto& statuses = t.statuses;
+  const auto params = experiment->numeric_params();
   // the table
   result.table = result.folder / "table.csv";
   {
     std::ofstream out(result.table.string() + ".tmp");
-    const ParamDecl* decl = experiment->param(o.variable);
-    out << o.variable << " [" << (decl && !decl->unit.empty() ? decl->unit : "1") << "]";
+    out << o.variable << " [" << unit_of(*experiment, o.variable) << "]";
     for (const auto& col : columns) out << ',' << col.name << " [" << (col.unit.empty() ? "1" : col.unit) << "]";
     out << ",status\n";
     for (std::size_t r = 0; r < rows.size(); ++r) {
@@ -405,12 +441,8 @@ SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
     for (const auto& name : plot.columns) {
       PlotSeries series;
       series.label = name;
-      const auto c = std::find_if(columns.begin(), columns.end(), [&](const TableColumn& t) { return t.name == name; }) -
-                     columns.begin();
-      for (std::size_t r = 0; r < rows.size(); ++r) {
-        series.x.push_back(o.values[r]);
-        series.y.push_back(rows[r][c]);
-      }
+      series.x = o.values;
+      series.y = column_values(t, name);
       png.series.push_back(series);
     }
     if (!plot.reference.empty()) {
@@ -436,6 +468,126 @@ SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
     result.plots.push_back(file);
   }
   return result;
+}
+
+SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const std::vector<double>& by_values,
+                             PluginRegistry& registry, bool table_only) {
+  if (by == o.variable) throw Error("--by " + by + ": the same parameter as --vary");
+  if (o.overrides.count(by)) throw Error("--set " + by + " conflicts with --by " + by);
+  {
+    auto plain = o.overrides;
+    plain[o.variable] = format_number(o.values.front());
+    const auto experiment = load_experiment(o.experiment_file, plain, registry);
+    if (!experiment->param(by))
+      throw Error(o.experiment_file.string() + ": --by " + by + ": the experiment declares no parameter '" + by + "'");
+  }
+  // every curve's experiment is checked before anything runs
+  std::vector<SweepOptions> curves;
+  for (double b : by_values) {
+    SweepOptions c = o;
+    c.overrides[by] = format_number(b);
+    auto first = c.overrides;
+    first[o.variable] = format_number(o.values.front());
+    load_experiment(o.experiment_file, first, registry);
+    curves.push_back(c);
+  }
+  SweepResult family;
+  {
+    auto first = curves.front().overrides;
+    first[o.variable] = format_number(o.values.front());
+    const auto experiment = load_experiment(o.experiment_file, first, registry);
+    family.folder = o.out.empty() ? fs::path(default_folder(*experiment, o.variable).string() + "-by-" + by) : o.out;
+  }
+  // the family folder holds one family: refuse to mix (a plain sweep's
+  // folder, or another family's)
+  std::error_code ec;
+  const fs::path manifest = family.folder / "family.json";
+  nlohmann::ordered_json wanted;
+  wanted["experiment_file"] = fs::absolute(o.experiment_file).lexically_normal().string();
+  wanted["variable"] = o.variable;
+  wanted["by"] = by;
+  wanted["by_values"] = by_values;
+  if (!o.force && !table_only) {
+    if (fs::exists(manifest, ec)) {
+      std::ifstream in(manifest);
+      const auto have = nlohmann::ordered_json::parse(in, nullptr, false);
+      if (have.is_discarded() || have != wanted)
+        throw Error(family.folder.string() + ": holds another family of curves (see its family.json); nothing was "
+                    "touched. Use --out for a new folder, or --force to start this one again");
+    } else if (fs::exists(family.folder, ec) && !fs::is_empty(family.folder, ec)) {
+      throw Error(family.folder.string() + ": exists and is not a family of curves; nothing was touched (use --out or "
+                  "--force)");
+    }
+  }
+  if (table_only && !fs::exists(manifest, ec)) throw Error(family.folder.string() + ": no family.json: nothing to tabulate");
+  if (o.force && !table_only) fs::remove_all(family.folder, ec);
+  if (!table_only) {
+    fs::create_directories(family.folder, ec);
+    if (ec) throw Error(family.folder.string() + ": cannot create: " + ec.message());
+    std::ofstream out(manifest);
+    out << wanted.dump(2) << '\n';
+  }
+
+  // one ordinary sweep (a curve) per value of `by`, in turn
+  std::vector<CollectedTable> tables;
+  for (std::size_t k = 0; k < curves.size(); ++k) {
+    SweepOptions& c = curves[k];
+    c.out = family.folder / point_name(by, by_values[k]);
+    c.force = false;  // the family's --force has emptied the folder already
+    if (!table_only) {
+      std::printf("curve %zu/%zu: %s\n", k + 1, curves.size(), point_name(by, by_values[k]).c_str());
+      std::fflush(stdout);
+    }
+    const SweepResult r = table_only ? tabulate_sweep(c, registry) : run_sweep(c, registry);
+    for (const auto& p : r.plots) family.plots.push_back(p);
+    SweepResult counted;
+    tables.push_back(collect_table(c, registry, counted));
+    family.points += counted.points;
+    family.completed += counted.completed;
+  }
+
+  // every curve's rows in one table
+  const Experiment& e = *tables.front().experiment;
+  const auto& columns = tables.front().columns;
+  family.table = family.folder / "table.csv";
+  {
+    std::ofstream out(family.table.string() + ".tmp");
+    out << by << " [" << unit_of(e, by) << "]," << o.variable << " [" << unit_of(e, o.variable) << "]";
+    for (const auto& col : columns) out << ',' << col.name << " [" << (col.unit.empty() ? "1" : col.unit) << "]";
+    out << ",status\n";
+    for (std::size_t k = 0; k < tables.size(); ++k) {
+      std::vector<std::vector<double>> values;
+      for (const auto& col : columns) values.push_back(column_values(tables[k], col.name));
+      for (std::size_t r = 0; r < o.values.size(); ++r) {
+        out << format_number(by_values[k]) << ',' << format_number(o.values[r]);
+        for (const auto& v : values) out << ',' << (std::isfinite(v[r]) ? format_number(v[r]) : "nan");
+        out << ',' << tables[k].statuses[r] << '\n';
+      }
+    }
+    if (!out) throw Error(family.table.string() + ": cannot write");
+  }
+  fs::rename(family.table.string() + ".tmp", family.table);
+  // for each column of each <SweepPlot>, one line per curve
+  for (const auto& plot : e.plots) {
+    for (const auto& name : plot.columns) {
+      PlotSpecPng png;
+      png.title = name + " by " + by + " (" + e.name + ")";
+      png.x_label = plot.x_label.empty() ? o.variable : plot.x_label;
+      png.y_label = plot.y_label;
+      for (std::size_t k = 0; k < tables.size(); ++k) {
+        PlotSeries series;
+        series.label = name + ", " + point_name(by, by_values[k]);
+        series.x = o.values;
+        series.y = column_values(tables[k], name);
+        png.series.push_back(series);
+      }
+      fs::path file = family.folder / plot.file;
+      file.replace_filename(file.stem().string() + "_" + name + file.extension().string());
+      write_png_plot(file, png);
+      family.plots.push_back(file);
+    }
+  }
+  return family;
 }
 
 }  // namespace myodem

@@ -31,8 +31,9 @@ struct SweepOptions {
 };
 
 // "strain=-0.7:0.7:0.01" (from:to:step, both ends included) or
-// "alpha=0.25,0.5,1". Throws Error.
-void parse_vary(const std::string& text, std::string& variable, std::vector<double>& values);
+// "alpha=0.25,0.5,1". Throws Error, naming `option`.
+void parse_vary(const std::string& text, std::string& variable, std::vector<double>& values,
+                const std::string& option = "--vary");
 
 struct SweepResult {
   std::filesystem::path folder, table, plots_dir;
@@ -44,5 +45,16 @@ SweepResult run_sweep(const SweepOptions& options, PluginRegistry& registry);
 
 // Builds table.csv and the plots from the point folders already there.
 SweepResult tabulate_sweep(const SweepOptions& options, PluginRegistry& registry);
+
+// `myodem sweep --by NAME=v1,v2,...`: a family of curves, one ordinary
+// sweep of `options` per value of the parameter NAME, each in its own
+// folder OUT/NAME=v (resumable as any sweep), run one after the other;
+// then OUT/table.csv with every curve's rows (NAME first) and, for each
+// column of each <SweepPlot>, OUT/<plot stem>_<column>.png with one line
+// per curve. OUT/family.json records the family; another family's folder,
+// or a plain sweep's, is refused untouched. With table_only, only the
+// tables and plots are made again.
+SweepResult run_sweep_family(const SweepOptions& options, const std::string& by, const std::vector<double>& by_values,
+                             PluginRegistry& registry, bool table_only);
 
 }  // namespace myodem

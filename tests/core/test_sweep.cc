@@ -59,6 +59,74 @@ TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
   EXPECT_EQ(fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json"), written);
 }
 
+// `--by alpha_max=0.5,1`: one curve per activation level (the paper's
+// Figure 8d), each an ordinary sweep folder, one table and one plot per
+// column over all of them. The single fiber at 0 strain gives equation 1's
+// peak alpha x 0.3 N (the tendons' compliance moves the fiber by < 1e-6 of
+// lc here: 1e-6 N).
+TEST(Sweep, AFamilyOfCurvesRunsOneSweepPerValueTabulatesAndPlotsThem) {
+  TempDir dir("family");
+  const fs::path f = dir / "f";
+  const std::string args = "sweep " + kFiber + " --vary strain=-0.1,0,0.1 --by alpha_max=0.5,1" + kRelax +
+                           " -j 2 --out '" + f.string() + "'";
+  std::string out;
+  ASSERT_EQ(run_myodem(args, &out), 0) << out;
+  auto rows = read_sweep_table(f / "table.csv", 2);
+  ASSERT_EQ(rows.size(), 6u) << out;
+  for (const auto& [key, row] : rows) EXPECT_EQ(row.status, "completed") << key;
+  EXPECT_NEAR(rows["0.5,0"].value["F_active"], 0.15, 1e-6);
+  EXPECT_NEAR(rows["1,0"].value["F_active"], 0.3, 1e-6);
+  // the passive branch does not depend on the activation level
+  EXPECT_NEAR(rows["0.5,0.1"].value["F_passive"], rows["1,0.1"].value["F_passive"], 1e-12);
+  EXPECT_LT(rows["0.5,0.1"].value["F_active"], rows["1,0.1"].value["F_active"]);
+  // each curve is an ordinary sweep, its rows those of the family's table
+  for (const std::string level : {"0.5", "1"}) {
+    const auto curve = read_sweep_table(f / ("alpha_max=" + level) / "table.csv");
+    ASSERT_EQ(curve.size(), 3u) << level;
+    for (const auto& [strain, row] : curve) EXPECT_EQ(row.value, rows[level + "," + strain].value) << level << strain;
+    EXPECT_TRUE(fs::exists(f / ("alpha_max=" + level) / "force_length.png")) << level;
+  }
+  for (const std::string column : {"F_passive", "F_global", "F_active"})
+    EXPECT_GT(fs::file_size(f / ("force_length_" + column + ".png")), 1000u) << column;
+  const std::string script = test::read_text(f / "force_length_F_active.gp");
+  EXPECT_NE(script.find("F_active, alpha_max=0.5"), std::string::npos) << script;
+  EXPECT_NE(script.find("F_active, alpha_max=1"), std::string::npos) << script;
+
+  // again: nothing is run again
+  const fs::path point = f / "alpha_max=1" / "points" / "strain=0" / "run.json";
+  const auto written = fs::last_write_time(point);
+  ASSERT_EQ(run_myodem(args, &out), 0) << out;
+  EXPECT_NE(out.find("3 points (3 already done)"), std::string::npos) << out;
+  EXPECT_EQ(fs::last_write_time(point), written);
+  // another family in the same folder: refused, untouched
+  const std::string other = "sweep " + kFiber + " --vary strain=-0.1,0,0.1 --by alpha_max=0.25,1" + kRelax +
+                            " --out '" + f.string() + "'";
+  EXPECT_EQ(run_myodem(other, &out), 2) << out;
+  EXPECT_NE(out.find("holds another family of curves"), std::string::npos) << out;
+  EXPECT_EQ(fs::last_write_time(point), written);
+  EXPECT_FALSE(fs::exists(f / "alpha_max=0.25"));
+  // a plain sweep's folder is not a family's
+  const std::string plain = "sweep " + kFiber + " --vary strain=0" + kRelax + " --out '" + (dir / "p").string() + "'";
+  ASSERT_EQ(run_myodem(plain, &out), 0) << out;
+  EXPECT_EQ(run_myodem(plain + " --by alpha_max=0.5,1", &out), 2) << out;
+  EXPECT_NE(out.find("is not a family of curves"), std::string::npos) << out;
+}
+
+TEST(Sweep, AFamilyRefusesBadParametersBeforeAnyFolder) {
+  TempDir dir("family_bad");
+  const std::string base = "sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (dir / "f").string() + "'";
+  std::string out;
+  EXPECT_EQ(run_myodem(base + " --by strain=0.5,1", &out), 2);
+  EXPECT_NE(out.find("--by strain: the same parameter as --vary"), std::string::npos) << out;
+  EXPECT_EQ(run_myodem(base + " --by alpha_max=0.5,1 --set alpha_max=1", &out), 2);
+  EXPECT_NE(out.find("--set alpha_max conflicts with --by alpha_max"), std::string::npos) << out;
+  EXPECT_EQ(run_myodem(base + " --by alphamax=0.5,1", &out), 2);
+  EXPECT_NE(out.find("--by alphamax: the experiment declares no parameter 'alphamax'"), std::string::npos) << out;
+  EXPECT_EQ(run_myodem(base + " --by alpha_max=1:0:0.5", &out), 2);
+  EXPECT_NE(out.find("--by alpha_max=1:0:0.5: 'to' must be >= 'from'"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "f"));
+}
+
 // The passive branch is elastic here (no contact, no localisation before
 // the activation): a point continued from its neighbour's stretched state
 // reaches the equilibrium an independent point reaches, within the

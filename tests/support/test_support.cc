@@ -81,7 +81,7 @@ int run_myodem(const std::string& args, std::string* output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-std::map<std::string, SweepRow> read_sweep_table(const fs::path& file) {
+std::map<std::string, SweepRow> read_sweep_table(const fs::path& file, std::size_t key_columns) {
   std::ifstream in(file);
   std::string line;
   std::getline(in, line);
@@ -97,7 +97,7 @@ std::map<std::string, SweepRow> read_sweep_table(const fs::path& file) {
     std::string cell, key;
     SweepRow row;
     for (std::size_t c = 0; std::getline(cells, cell, ','); ++c) {
-      if (c == 0) key = cell;
+      if (c < key_columns) key += (c ? "," : "") + cell;
       else if (c < names.size() && names[c] == "status") row.status = cell;
       else if (c < names.size()) row.value[names[c]] = std::stod(cell);
     }

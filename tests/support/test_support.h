@@ -50,14 +50,15 @@ struct Run {
 Run run_experiment(const std::filesystem::path& file, const std::map<std::string, std::string>& overrides,
                    const std::filesystem::path& run_dir, int threads = 1);
 
-// A sweep's table.csv: each row by its first column's text ("-0.1", "0",
-// ...), the numbers by column name (the header's name without its unit),
-// the status column as text.
+// A sweep's table.csv: each row by the text of its first `key_columns`
+// columns, joined by ',' ("-0.1", or "0.5,-0.1" for a family's table), the
+// numbers by column name (the header's name without its unit), the status
+// column as text.
 struct SweepRow {
   std::map<std::string, double> value;
   std::string status;
 };
-std::map<std::string, SweepRow> read_sweep_table(const std::filesystem::path& file);
+std::map<std::string, SweepRow> read_sweep_table(const std::filesystem::path& file, std::size_t key_columns = 1);
 
 // Runs the myodem executable with `args` (shell-quoted by the caller),
 // returns the exit status; output goes to `output` if given.
