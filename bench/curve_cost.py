@@ -27,10 +27,10 @@ import sys
 import time
 
 RESOLUTIONS = {
-    # fibers, element radius (m), contact skin (m)
-    "coarse": ("24", "1e-3", "0"),
-    "medium": ("100", "0.5e-3", "5e-4"),
-    "paper": ("400", "0.3e-3", "3e-4"),
+    # fibers, element radius (m), contact skin (m), other settings
+    "coarse": ("24", "1e-3", "0", ("aponeurosis_layers=1", "finger_length=1")),  # the tests' coarse model
+    "medium": ("100", "0.5e-3", "5e-4", ()),
+    "paper": ("400", "0.3e-3", "3e-4", ()),
 }
 
 
@@ -68,12 +68,12 @@ def main():
     ap.add_argument("--out", required=True, help="sweep folder (resumed if it holds this sweep)")
     ap.add_argument("--summary-only", action="store_true", help="only print the summary of --out")
     a = ap.parse_args()
-    fibers, radius, skin = RESOLUTIONS[a.resolution]
+    fibers, radius, skin, other = RESOLUTIONS[a.resolution]
     here = os.path.dirname(os.path.abspath(__file__))
     scenario = os.path.join(here, "..", "xml_scenarios", "pennate_mtc.xml")
     cmd = [os.path.join(a.build, "bin", "myodem"), "sweep", scenario, "--vary", a.vary, "--out", a.out, "-j", a.jobs]
     for s in ("fibers=" + fibers, "element_radius=" + radius, "contact_skin=" + skin, "solver=relax",
-              "load_levels=4", "force_tolerance=1e-4", "stretch_duration=0.05", "settle=0", "ramp_duration=0.1"):
+              "load_levels=4", "force_tolerance=1e-4", "stretch_duration=0.05", "settle=0", "ramp_duration=0.1") + other:
         cmd += ["--set", s]
     if a.continuation:
         cmd += ["--set", "stretch_levels=1", "--continuation", "stretch"]
