@@ -43,14 +43,16 @@ struct ActiveForceRecord {
   std::vector<double> task_total;  // N, per task, summed in task order
 
   // fraction of the springs with dl > ratio * lc now
-  double fraction_beyond(double ratio) const {
+  // the fraction of the springs with dl > ratio lc (above) or dl < ratio lc
+  double fraction_past(double ratio, bool above) const {
     if (first.empty()) return 0.0;
     const myodem::State& s = *state;
     std::size_t count = 0;
     for (std::size_t b = 0; b < first.size(); ++b) {
       const Index i = first[b], j = second[b];
       const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
-      if (std::sqrt(dx * dx + dy * dy + dz * dz) - rest_length[b] > ratio * critical_elongation[b]) ++count;
+      const double dl = std::sqrt(dx * dx + dy * dy + dz * dz) - rest_length[b];
+      if (above ? dl > ratio * critical_elongation[b] : dl < ratio * critical_elongation[b]) ++count;
     }
     return static_cast<double>(count) / static_cast<double>(first.size());
   }
@@ -73,6 +75,7 @@ class ActiveFiberLaw final : public myodem::Plugin {
     d.publishes(force_name());
     d.publishes(descending_name());
     d.publishes(overstretched_name());
+    d.publishes(compressed_name());
   }
 
   void init(Context& ctx) override {
@@ -116,15 +119,20 @@ class ActiveFiberLaw final : public myodem::Plugin {
                        config_.family + "' (equation 1)",
                    [record] { return record->mean_force; }});
     // localisation on the descending limb (dl > 0): springs past the law's
-    // peak, and springs stretched past its end (dl > lc: no active force)
+    // peak, and springs stretched past its end (dl > lc: no active force);
+    // springs shortened past its start (dl < -lc: no active force either)
     model.publish({descending_name(), "1",
                    "fraction of the springs of family '" + config_.family +
                        "' past the peak of equation 1 (dl > 0.01 lc)",
-                   [record] { return record->fraction_beyond(0.01); }});
+                   [record] { return record->fraction_past(0.01, true); }});
     model.publish({overstretched_name(), "1",
                    "fraction of the springs of family '" + config_.family +
                        "' stretched past the end of equation 1 (dl > lc)",
-                   [record] { return record->fraction_beyond(1.0); }});
+                   [record] { return record->fraction_past(1.0, true); }});
+    model.publish({compressed_name(), "1",
+                   "fraction of the springs of family '" + config_.family +
+                       "' shortened past the start of equation 1 (dl < -lc)",
+                   [record] { return record->fraction_past(-1.0, false); }});
   }
 
   void force(Context& ctx) override {
@@ -195,6 +203,7 @@ class ActiveFiberLaw final : public myodem::Plugin {
   std::string force_name() const { return "active." + config_.family + ".force"; }
   std::string descending_name() const { return "active." + config_.family + ".descending_fraction"; }
   std::string overstretched_name() const { return "active." + config_.family + ".overstretched_fraction"; }
+  std::string compressed_name() const { return "active." + config_.family + ".compressed_fraction"; }
 
   // Task t (of threads_) computes the springs with an end in element range
   // t (equal element counts, as the host's loops and BondSpring split them)

@@ -183,6 +183,7 @@ TEST(SingleFiber, SeveralSpringsUniformOnAscendingLimbLocaliseOnDescendingLimb) 
     EXPECT_LT(*hi - *lo, 1e-6) << "ascending limb: uniform";
     EXPECT_EQ(run.final("activate", "active.fiber.descending_fraction"), 0.0);
     EXPECT_EQ(run.final("activate", "active.fiber.overstretched_fraction"), 0.0);
+    EXPECT_EQ(run.final("activate", "active.fiber.compressed_fraction"), 0.0);
     const double mean = std::accumulate(strains.begin(), strains.end(), 0.0) / strains.size();
     const double F = run.final("activate", "hold.reaction") - run.final("stretch", "hold.reaction");
     EXPECT_NEAR(F, equation1(1.0, mean), 0.01 * kFmax) << "on the parabola";
@@ -205,6 +206,18 @@ TEST(SingleFiber, SeveralSpringsUniformOnAscendingLimbLocaliseOnDescendingLimb) 
     const double mean = std::accumulate(strains.begin(), strains.end(), 0.0) / strains.size();
     const double F = run.final("activate", "hold.reaction") - run.final("stretch", "hold.reaction");
     EXPECT_GT(std::fabs(F - equation1(1.0, mean)), 0.05 * kFmax) << "the force leaves the parabola";
+  }
+  {
+    // shortened past -lc (fiber strain below -0.56): every spring outside
+    // equation 1, no active force
+    auto run = run_series(-0.65);
+    const auto strains = spring_strains(run);
+    const auto below = static_cast<double>(std::count_if(strains.begin(), strains.end(),
+                                                          [](double e) { return e < -0.56; })) /
+                       static_cast<double>(strains.size());
+    EXPECT_GT(below, 0.0);
+    EXPECT_NEAR(run.final("activate", "active.fiber.compressed_fraction"), below, 1e-12);
+    EXPECT_EQ(run.final("activate", "active.fiber.overstretched_fraction"), 0.0);
   }
 }
 
