@@ -347,9 +347,8 @@ std::string unit_of(const Experiment& e, const std::string& param) {
   const ParamDecl* decl = e.param(param);
   return decl && !decl->unit.empty() ? decl->unit : "1";
 }
-}  // namespace
 
-static CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, SweepResult& result) {
+CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, SweepResult& result) {
   auto overrides = o.overrides;
   overrides[o.variable] = format_number(o.values.front());
   CollectedTable t;
@@ -409,6 +408,7 @@ static CollectedTable collect_table(const SweepOptions& o, PluginRegistry& regis
   t.columns = columns;
   return t;
 }
+}  // namespace
 
 SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
   SweepResult result;
@@ -474,12 +474,14 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
                              PluginRegistry& registry, bool table_only) {
   if (by == o.variable) throw Error("--by " + by + ": the same parameter as --vary");
   if (o.overrides.count(by)) throw Error("--set " + by + " conflicts with --by " + by);
+  SweepResult family;
   {
     auto plain = o.overrides;
     plain[o.variable] = format_number(o.values.front());
     const auto experiment = load_experiment(o.experiment_file, plain, registry);
     if (!experiment->param(by))
       throw Error(o.experiment_file.string() + ": --by " + by + ": the experiment declares no parameter '" + by + "'");
+    family.folder = o.out.empty() ? fs::path(default_folder(*experiment, o.variable).string() + "-by-" + by) : o.out;
   }
   // every curve's experiment is checked before anything runs
   std::vector<SweepOptions> curves;
@@ -490,13 +492,6 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     first[o.variable] = format_number(o.values.front());
     load_experiment(o.experiment_file, first, registry);
     curves.push_back(c);
-  }
-  SweepResult family;
-  {
-    auto first = curves.front().overrides;
-    first[o.variable] = format_number(o.values.front());
-    const auto experiment = load_experiment(o.experiment_file, first, registry);
-    family.folder = o.out.empty() ? fs::path(default_folder(*experiment, o.variable).string() + "-by-" + by) : o.out;
   }
   // the family folder holds one family: refuse to mix (a plain sweep's
   // folder, or another family's)

@@ -42,8 +42,7 @@ struct ActiveForceRecord {
   std::vector<std::vector<std::uint8_t>> task_writes;
   std::vector<double> task_total;  // N, per task, summed in task order
 
-  // fraction of the springs with dl > ratio * lc now
-  // the fraction of the springs with dl > ratio lc (above) or dl < ratio lc
+  // the fraction of the springs with dl > ratio lc (above) or dl < ratio lc, now
   double fraction_past(double ratio, bool above) const {
     if (first.empty()) return 0.0;
     const myodem::State& s = *state;
