@@ -86,11 +86,6 @@ std::string point_status(const fs::path& dir) {
   }
 }
 
-struct Child {
-  pid_t pid;
-  std::size_t point;
-};
-
 fs::path state_file_of(const fs::path& point_dir, const std::string& step) {
   return point_dir / ("state-" + step + ".bin");
 }
@@ -128,7 +123,28 @@ pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, cons
 
 }  // namespace
 
-SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
+namespace {
+
+// A sweep made ready to run: its folder made, its sweep.json written, the
+// points left to run in start order (nearest the anchor first when
+// continued). run_points() updates it as points end.
+struct SweepPlan {
+  const SweepOptions* o = nullptr;
+  std::string label;  // a family's curve ("alpha_max=0.5"); empty for a plain sweep
+  SweepResult result;
+  std::vector<std::size_t> predecessor;  // the neighbour continued from; none(): the built model
+  std::vector<std::size_t> todo;
+  std::vector<char> ended;  // completed before, or ended in this sweep
+  std::vector<std::string> failures;
+  std::size_t none() const { return o->values.size(); }
+  fs::path point_dir(std::size_t k) const { return result.folder / "points" / point_name(o->variable, o->values[k]); }
+};
+
+int jobs_of(const SweepOptions& o) {
+  return o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+}
+
+SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const std::string& label) {
   // validate the experiment at every point before starting anything
   auto first = o.overrides;
   first[o.variable] = format_number(o.values.front());
@@ -138,13 +154,16 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
     with[o.variable] = format_number(v);
     load_experiment(o.experiment_file, with, registry);
   }
-  SweepResult result;
+  SweepPlan plan;
+  plan.o = &o;
+  plan.label = label;
+  SweepResult& result = plan.result;
   result.folder = o.out.empty() ? default_folder(*experiment, o.variable) : o.out;
   result.points = static_cast<int>(o.values.size());
 
   // continuation: each point's predecessor (the neighbour nearer the anchor)
-  const std::size_t none = o.values.size();
-  std::vector<std::size_t> predecessor(o.values.size(), none);
+  const std::size_t none = plan.none();
+  plan.predecessor.assign(o.values.size(), none);
   if (!o.continuation.empty()) {
     const StepSpec* step = experiment->step(o.continuation);
     if (!step) throw Error("--continuation " + o.continuation + ": " + experiment->no_step_message(o.continuation));
@@ -159,7 +178,7 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
     for (std::size_t k = 1; k < o.values.size(); ++k)
       if (std::abs(o.values[k]) < std::abs(o.values[anchor])) anchor = k;
     for (std::size_t k = 0; k < o.values.size(); ++k)
-      if (k != anchor) predecessor[k] = k > anchor ? k - 1 : k + 1;
+      if (k != anchor) plan.predecessor[k] = k > anchor ? k - 1 : k + 1;
   }
 
   // a sweep folder belongs to one sweep: refuse to mix two
@@ -194,17 +213,14 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
     out << wanted.dump(2) << '\n';
   }
 
-  const int jobs = o.jobs > 0 ? o.jobs : std::max(1u, std::thread::hardware_concurrency());
-  std::vector<std::size_t> todo;
-  std::vector<char> ended(o.values.size(), 0);  // completed before, or ended in this sweep
-  auto point_dir = [&](std::size_t k) { return result.folder / "points" / point_name(o.variable, o.values[k]); };
+  plan.ended.assign(o.values.size(), 0);
   for (std::size_t k = 0; k < o.values.size(); ++k) {
-    const fs::path dir = point_dir(k);
+    const fs::path dir = plan.point_dir(k);
     if (point_status(dir) == "completed") {
       ++result.skipped;
-      ended[k] = 1;
+      plan.ended[k] = 1;
     } else {
-      todo.push_back(k);
+      plan.todo.push_back(k);
       // a state left by an earlier, unfinished attempt is not this run's
       if (!o.continuation.empty()) fs::remove(state_file_of(dir, o.continuation), ec);
     }
@@ -213,84 +229,114 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
   if (!o.continuation.empty()) {
     std::vector<int> depth(o.values.size(), 0);
     for (std::size_t k = 0; k < o.values.size(); ++k)
-      for (std::size_t p = predecessor[k]; p != none; p = predecessor[p]) ++depth[k];
-    std::stable_sort(todo.begin(), todo.end(), [&](std::size_t a, std::size_t b) { return depth[a] < depth[b]; });
+      for (std::size_t p = plan.predecessor[k]; p != none; p = plan.predecessor[p]) ++depth[k];
+    std::stable_sort(plan.todo.begin(), plan.todo.end(), [&](std::size_t a, std::size_t b) { return depth[a] < depth[b]; });
   }
   std::printf("sweep %s over %s: %d points (%d already done), %d at a time, in %s\n", experiment->name.c_str(),
-              o.variable.c_str(), result.points, result.skipped, jobs, result.folder.string().c_str());
+              o.variable.c_str(), result.points, result.skipped, jobs_of(o), result.folder.string().c_str());
   std::fflush(stdout);
+  return plan;
+}
 
+struct Child {
+  pid_t pid;
+  std::size_t plan, point;
+};
+
+// Runs the points left in every plan, at most `jobs` at once, in the plans'
+// order (one plan's points before the next plan's, each in its start
+// order). A point waiting for its neighbour's state does not hold up the
+// points after it, of its plan or of the next ones: while a continued
+// curve's last chain runs, the next curve uses the other cores.
+void run_points(std::vector<SweepPlan>& plans, int jobs, bool terminal) {
+  struct Task {
+    std::size_t plan, point;
+  };
+  std::vector<Task> waiting;  // not started yet, in start order
+  std::size_t total = 0, skipped = 0;
+  for (std::size_t i = 0; i < plans.size(); ++i) {
+    for (std::size_t k : plans[i].todo) waiting.push_back({i, k});
+    total += plans[i].o->values.size();
+    skipped += static_cast<std::size_t>(plans[i].result.skipped);
+  }
+  const std::size_t to_run = waiting.size();
   std::vector<Child> running;
-  std::vector<std::size_t> waiting = todo;  // not started yet, in start order
   const auto start = std::chrono::steady_clock::now();
   auto last_print = start - std::chrono::hours(1);
   std::size_t finished = 0;
-  std::vector<std::string> failures;
+  int failed = 0;
   auto show = [&](bool final_line) {
     const auto now = std::chrono::steady_clock::now();
-    if (!final_line && now - last_print < std::chrono::milliseconds(o.terminal ? 250 : 10000)) return;
+    if (!final_line && now - last_print < std::chrono::milliseconds(terminal ? 250 : 10000)) return;
     last_print = now;
     const double wall = std::chrono::duration<double>(now - start).count();
-    const double eta = finished ? wall / finished * (todo.size() - finished) : NAN;
-    std::printf("%s[%zu/%zu points] %d failed, %zu running, elapsed %s, ETA %s%s", o.terminal ? "\r" : "",
-                finished + result.skipped, o.values.size(), result.failed, running.size(),
-                Progress::format_duration(wall).c_str(), final_line ? "done" : Progress::format_duration(eta).c_str(),
-                o.terminal ? (final_line ? "\033[K\n" : "\033[K") : "\n");
+    const double eta = finished ? wall / finished * (to_run - finished) : NAN;
+    std::printf("%s[%zu/%zu points] %d failed, %zu running, elapsed %s, ETA %s%s", terminal ? "\r" : "",
+                finished + skipped, total, failed, running.size(), Progress::format_duration(wall).c_str(),
+                final_line ? "done" : Progress::format_duration(eta).c_str(),
+                terminal ? (final_line ? "\033[K\n" : "\033[K") : "\n");
     std::fflush(stdout);
   };
-  auto fail_point = [&](std::size_t k, const std::string& why) {
-    ++result.failed;
+  auto name_of = [&](const Task& t) { return point_name(plans[t.plan].o->variable, plans[t.plan].o->values[t.point]); };
+  auto log_of = [&](const Task& t) { return plans[t.plan].result.folder / "logs" / (name_of(t) + ".log"); };
+  auto fail_point = [&](const Task& t, const std::string& why) {
+    SweepPlan& plan = plans[t.plan];
+    ++plan.result.failed;
+    ++failed;
     ++finished;
-    ended[k] = 1;
-    failures.push_back(point_name(o.variable, o.values[k]) + " (" + why + ")");
+    plan.ended[t.point] = 1;
+    plan.failures.push_back(name_of(t) + " (" + why + ")");
   };
   // whether a waiting point can start: now (from the built model, or from
   // its predecessor's state file, set in `state`, once written), later (the
   // predecessor still runs that step), or never (it ended without the
   // state: `why` says so)
   enum class Ready { kNow, kLater, kNever };
-  auto readiness = [&](std::size_t k, fs::path& state, std::string& why) {
-    const std::size_t p = predecessor[k];
-    if (p == none) return Ready::kNow;
-    state = state_file_of(point_dir(p), o.continuation);
+  auto readiness = [&](const Task& t, fs::path& state, std::string& why) {
+    const SweepPlan& plan = plans[t.plan];
+    const std::size_t p = plan.predecessor[t.point];
+    if (p == plan.none()) return Ready::kNow;
+    const std::string& step = plan.o->continuation;
+    state = state_file_of(plan.point_dir(p), step);
     std::error_code e;
     if (fs::exists(state, e)) return Ready::kNow;
-    if (!ended[p]) return Ready::kLater;
-    why = "not run: it continues from " + point_name(o.variable, o.values[p]) + ", which " +
-          (point_status(point_dir(p)) == "completed" ? "has no state of step '" + o.continuation +
-                                                           "' (run without --continuation? use --force)"
-                                                     : "failed before the end of step '" + o.continuation + "'");
+    if (!plan.ended[p]) return Ready::kLater;
+    why = "not run: it continues from " + point_name(plan.o->variable, plan.o->values[p]) + ", which " +
+          (point_status(plan.point_dir(p)) == "completed"
+               ? "has no state of step '" + step + "' (run without --continuation? use --force)"
+               : "failed before the end of step '" + step + "'");
     return Ready::kNever;
   };
   while (!waiting.empty() || !running.empty()) {
     // start what can start, in order
     for (auto it = waiting.begin(); it != waiting.end() && static_cast<int>(running.size()) < jobs;) {
-      const std::size_t k = *it;
+      const Task t = *it;
       fs::path state;
       std::string why;
-      const Ready r = readiness(k, state, why);
+      const Ready r = readiness(t, state, why);
       if (r == Ready::kLater) {
         ++it;
         continue;
       }
       it = waiting.erase(it);
       if (r == Ready::kNever) {
-        fail_point(k, why);
+        fail_point(t, why);
         continue;
       }
-      const std::string name = point_name(o.variable, o.values[k]);
+      const SweepPlan& plan = plans[t.plan];
       try {
-        running.push_back({spawn_point(o, o.values[k], point_dir(k), result.folder / "logs" / (name + ".log"), state), k});
+        running.push_back(
+            {spawn_point(*plan.o, plan.o->values[t.point], plan.point_dir(t.point), log_of(t), state), t.plan, t.point});
       } catch (const Error& e) {
         // a point that cannot start is a failed point, not the end of the sweep
-        fail_point(k, e.what());
+        fail_point(t, e.what());
       }
     }
     show(false);
     if (running.empty()) {
       if (waiting.empty()) break;
       // nothing runs and nothing could start: the rest wait for nothing
-      for (std::size_t k : waiting) fail_point(k, "not run: the point it continues from did not run");
+      for (const Task& t : waiting) fail_point(t, "not run: the point it continues from did not run");
       waiting.clear();
       break;
     }
@@ -305,19 +351,31 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
     }
     auto it = std::find_if(running.begin(), running.end(), [&](const Child& c) { return c.pid == pid; });
     if (it == running.end()) continue;
-    const std::size_t k = it->point;
+    const Task t{it->plan, it->point};
     running.erase(it);
-    const std::string name = point_name(o.variable, o.values[k]);
-    const bool ok = WIFEXITED(status) && WEXITSTATUS(status) == 0 && point_status(point_dir(k)) == "completed";
+    SweepPlan& plan = plans[t.plan];
+    const bool ok =
+        WIFEXITED(status) && WEXITSTATUS(status) == 0 && point_status(plan.point_dir(t.point)) == "completed";
     if (!ok) {
-      fail_point(k, "log: " + (result.folder / "logs" / (name + ".log")).string());
+      fail_point(t, "log: " + log_of(t).string());
     } else {
       ++finished;
-      ended[k] = 1;
+      plan.ended[t.point] = 1;
     }
   }
   show(true);
-  for (const auto& f : failures) std::printf("  point failed: %s\n", f.c_str());
+  for (const auto& plan : plans)
+    for (const auto& f : plan.failures)
+      std::printf("  point failed: %s%s\n", plan.label.empty() ? "" : (plan.label + "/").c_str(), f.c_str());
+}
+
+}  // namespace
+
+SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
+  std::vector<SweepPlan> plans;
+  plans.push_back(prepare_sweep(o, registry, ""));
+  run_points(plans, jobs_of(o), o.terminal);
+  SweepResult result = plans.front().result;
   const SweepResult table = tabulate_sweep(o, registry);
   result.table = table.table;
   result.plots = table.plots;
@@ -523,17 +581,25 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     out << wanted.dump(2) << '\n';
   }
 
-  // one ordinary sweep (a curve) per value of `by`, in turn
-  std::vector<CollectedTable> tables;
+  // one ordinary sweep (a curve) per value of `by`, each in its folder;
+  // their points run together (a curve's before the next one's), so that
+  // no core idles while a continued curve's last chain runs
   for (std::size_t k = 0; k < curves.size(); ++k) {
-    SweepOptions& c = curves[k];
-    c.out = family.folder / point_name(by, by_values[k]);
-    c.force = false;  // the family's --force has emptied the folder already
-    if (!table_only) {
+    curves[k].out = family.folder / point_name(by, by_values[k]);
+    curves[k].force = false;  // the family's --force has emptied the folder already
+  }
+  if (!table_only) {
+    std::vector<SweepPlan> plans;
+    for (std::size_t k = 0; k < curves.size(); ++k) {
       std::printf("curve %zu/%zu: %s\n", k + 1, curves.size(), point_name(by, by_values[k]).c_str());
       std::fflush(stdout);
+      plans.push_back(prepare_sweep(curves[k], registry, point_name(by, by_values[k])));
     }
-    const SweepResult r = table_only ? tabulate_sweep(c, registry) : run_sweep(c, registry);
+    run_points(plans, jobs_of(o), o.terminal);
+  }
+  std::vector<CollectedTable> tables;
+  for (const SweepOptions& c : curves) {
+    const SweepResult r = tabulate_sweep(c, registry);
     for (const auto& p : r.plots) family.plots.push_back(p);
     SweepResult counted;
     tables.push_back(collect_table(c, registry, counted));

@@ -48,7 +48,9 @@ SweepResult tabulate_sweep(const SweepOptions& options, PluginRegistry& registry
 
 // `myodem sweep --by NAME=v1,v2,...`: a family of curves, one ordinary
 // sweep of `options` per value of the parameter NAME, each in its own
-// folder OUT/NAME=v (resumable as any sweep), run one after the other;
+// folder OUT/NAME=v (resumable as any sweep), their points run together
+// (a curve's before the next one's, a point that waits for its neighbour's
+// state letting the next curve's start);
 // then OUT/table.csv with every curve's rows (NAME first) and, for each
 // column of each <SweepPlot>, OUT/<plot stem>_<column>.png with one line
 // per curve. OUT/family.json records the family; another family's folder,

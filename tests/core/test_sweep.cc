@@ -112,6 +112,39 @@ TEST(Sweep, AFamilyOfCurvesRunsOneSweepPerValueTabulatesAndPlotsThem) {
   EXPECT_NE(out.find("is not a family of curves"), std::string::npos) << out;
 }
 
+// The curves of a family run together: with two jobs, while the first
+// continued curve's anchor runs (its other point waits for the anchor's
+// state), the second curve's anchor starts; each curve still continues
+// from its own anchor.
+TEST(Sweep, AFamilysCurvesRunTogetherEachContinuedFromItsOwnAnchor) {
+  TempDir dir("family_together");
+  const fs::path f = dir / "f";
+  std::string out;
+  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1 --continuation stretch --by alpha_max=0.5,1" + kRelax +
+                           " -j 2 --out '" + f.string() + "'",
+                       &out),
+            0)
+      << out;
+  // the first progress line, right after the first starts
+  const auto first = out.find("[0/4 points]");
+  ASSERT_NE(first, std::string::npos) << out;
+  EXPECT_EQ(out.compare(first, 32, "[0/4 points] 0 failed, 2 running"), 0) << out;
+  auto rows = read_sweep_table(f / "table.csv", 2);
+  ASSERT_EQ(rows.size(), 4u) << out;
+  for (const auto& [key, row] : rows) EXPECT_EQ(row.status, "completed") << key;
+  EXPECT_NEAR(rows["0.5,0"].value["F_active"], 0.15, 1e-6);
+  EXPECT_NEAR(rows["1,0"].value["F_active"], 0.3, 1e-6);
+  EXPECT_NEAR(rows["0.5,0.1"].value["F_passive"], rows["1,0.1"].value["F_passive"], 1e-9);
+  for (const std::string level : {"0.5", "1"}) {
+    const fs::path curve = f / ("alpha_max=" + level);
+    const std::string line = run_json(curve / "points" / "strain=0.1").value("command_line", "");
+    EXPECT_NE(line.find("--initial-state " + (curve / "points" / "strain=0" / "state-stretch.bin").string()),
+              std::string::npos)
+        << line;
+    EXPECT_NE(line.find("alpha_max=" + level), std::string::npos) << line;
+  }
+}
+
 TEST(Sweep, AFamilyRefusesBadParametersBeforeAnyFolder) {
   TempDir dir("family_bad");
   const std::string base = "sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (dir / "f").string() + "'";
