@@ -59,6 +59,17 @@ TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
   EXPECT_EQ(fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json"), written);
 }
 
+// What a family `--by alpha_max=0.5,1` of the single fiber gives at strain
+// 0 and 0.1 (rows keyed "alpha_max,strain"): every row completed, F_active
+// at 0 equal to alpha x 0.3 N, the passive branch the same for both levels
+// (within `passive` N: it does not depend on the activation level).
+void expect_two_levels(std::map<std::string, test::SweepRow>& rows, double passive) {
+  for (const auto& [key, row] : rows) EXPECT_EQ(row.status, "completed") << key;
+  EXPECT_NEAR(rows["0.5,0"].value["F_active"], 0.15, 1e-6);
+  EXPECT_NEAR(rows["1,0"].value["F_active"], 0.3, 1e-6);
+  EXPECT_NEAR(rows["0.5,0.1"].value["F_passive"], rows["1,0.1"].value["F_passive"], passive);
+}
+
 // `--by alpha_max=0.5,1`: one curve per activation level (the paper's
 // Figure 8d), each an ordinary sweep folder, one table and one plot per
 // column over all of them. The single fiber at 0 strain gives equation 1's
@@ -73,11 +84,7 @@ TEST(Sweep, AFamilyOfCurvesRunsOneSweepPerValueTabulatesAndPlotsThem) {
   ASSERT_EQ(run_myodem(args, &out), 0) << out;
   auto rows = read_sweep_table(f / "table.csv", 2);
   ASSERT_EQ(rows.size(), 6u) << out;
-  for (const auto& [key, row] : rows) EXPECT_EQ(row.status, "completed") << key;
-  EXPECT_NEAR(rows["0.5,0"].value["F_active"], 0.15, 1e-6);
-  EXPECT_NEAR(rows["1,0"].value["F_active"], 0.3, 1e-6);
-  // the passive branch does not depend on the activation level
-  EXPECT_NEAR(rows["0.5,0.1"].value["F_passive"], rows["1,0.1"].value["F_passive"], 1e-12);
+  expect_two_levels(rows, 1e-12);
   EXPECT_LT(rows["0.5,0.1"].value["F_active"], rows["1,0.1"].value["F_active"]);
   // each curve is an ordinary sweep, its rows those of the family's table
   for (const std::string level : {"0.5", "1"}) {
@@ -131,10 +138,7 @@ TEST(Sweep, AFamilysCurvesRunTogetherEachContinuedFromItsOwnAnchor) {
   EXPECT_EQ(out.compare(first, 32, "[0/4 points] 0 failed, 2 running"), 0) << out;
   auto rows = read_sweep_table(f / "table.csv", 2);
   ASSERT_EQ(rows.size(), 4u) << out;
-  for (const auto& [key, row] : rows) EXPECT_EQ(row.status, "completed") << key;
-  EXPECT_NEAR(rows["0.5,0"].value["F_active"], 0.15, 1e-6);
-  EXPECT_NEAR(rows["1,0"].value["F_active"], 0.3, 1e-6);
-  EXPECT_NEAR(rows["0.5,0.1"].value["F_passive"], rows["1,0.1"].value["F_passive"], 1e-9);
+  expect_two_levels(rows, 1e-9);
   for (const std::string level : {"0.5", "1"}) {
     const fs::path curve = f / ("alpha_max=" + level);
     const std::string line = run_json(curve / "points" / "strain=0.1").value("command_line", "");
