@@ -96,10 +96,14 @@ def main():
         sys.exit(f"{args.family}: no family.json (not a family of curves)")
     with open(manifest) as f:
         family = json.load(f)
-    folders = [d for d in glob.glob(os.path.join(args.family, family["by"] + "=*"))
-               if os.path.exists(os.path.join(d, "sweep.json"))]
-    folders.sort(key=lambda d: float(os.path.basename(d).split("=", 1)[1]))
-    curves = [load_curve(d) for d in folders]
+    # the curves in the order the family runs them (family.json's by_values)
+    by_folder = {float(os.path.basename(d).split("=", 1)[1]): d
+                 for d in glob.glob(os.path.join(args.family, family["by"] + "=*"))
+                 if os.path.exists(os.path.join(d, "sweep.json"))}
+    missing = [b for b in family["by_values"] if float(b) not in by_folder]
+    if missing:
+        sys.exit(f"{args.family}: no curve folder for {family['by']} = {missing}")
+    curves = [load_curve(by_folder[float(b)]) for b in family["by_values"]]
     total = sum(w for _, times, _ in curves for w, _ in times.values())
     print(f"{args.family}: {len(curves)} curves, {sum(len(v) for v, _, _ in curves)} points, "
           f"{total:.0f} s of point time")

@@ -63,6 +63,15 @@ void parse_vary(const std::string& text, std::string& variable, std::vector<doub
     while (std::getline(in, item, ',')) values.push_back(number(item));
   }
   if (values.empty()) throw Error(option + " " + text + ": no values");
+  // each value is a folder (NAME=value): two equal values would be one
+  // point run twice at once into the same folder
+  std::map<std::string, std::size_t> seen;
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    const auto [at, fresh] = seen.emplace(format_number(values[k]), k);
+    if (!fresh)
+      throw Error(option + " " + text + ": the value " + at->first + " is given twice (values " +
+                  std::to_string(at->second + 1) + " and " + std::to_string(k + 1) + ")");
+  }
 }
 
 namespace {
@@ -144,7 +153,12 @@ int jobs_of(const SweepOptions& o) {
   return o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
-SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const std::string& label) {
+// With check_only, refuses what prepare_sweep would refuse (the experiment
+// at its first and last values, --continuation, a folder holding something
+// else) and touches nothing: a family checks every curve so before it
+// makes or writes any folder.
+SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const std::string& label,
+                        bool check_only = false) {
   // validate the experiment at every point before starting anything
   auto first = o.overrides;
   first[o.variable] = format_number(o.values.front());
@@ -204,6 +218,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
     if (!o.force)
       throw Error(result.folder.string() + ": exists and is not a sweep folder; nothing was touched (use --out or --force)");
   }
+  if (check_only) return plan;
   if (o.force) fs::remove_all(result.folder, ec);
   fs::create_directories(result.folder / "points", ec);
   fs::create_directories(result.folder / "logs", ec);
@@ -541,11 +556,14 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
       throw Error(o.experiment_file.string() + ": --by " + by + ": the experiment declares no parameter '" + by + "'");
     family.folder = o.out.empty() ? fs::path(default_folder(*experiment, o.variable).string() + "-by-" + by) : o.out;
   }
+  // one ordinary sweep (a curve) per value of `by`, each in its folder;
   // every curve's experiment is checked before anything runs
   std::vector<SweepOptions> curves;
   for (double b : by_values) {
     SweepOptions c = o;
     c.overrides[by] = format_number(b);
+    c.out = family.folder / point_name(by, b);
+    c.force = false;  // a family's --force empties the whole family folder
     auto first = c.overrides;
     first[o.variable] = format_number(o.values.front());
     load_experiment(o.experiment_file, first, registry);
@@ -572,6 +590,9 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
                   "--force)");
     }
   }
+  // and every curve's folder, before any folder is made or written
+  if (!o.force && !table_only)
+    for (const SweepOptions& c : curves) prepare_sweep(c, registry, "", true);
   if (table_only && !fs::exists(manifest, ec)) throw Error(family.folder.string() + ": no family.json: nothing to tabulate");
   if (o.force && !table_only) fs::remove_all(family.folder, ec);
   if (!table_only) {
@@ -581,14 +602,10 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     out << wanted.dump(2) << '\n';
   }
 
-  // one ordinary sweep (a curve) per value of `by`, each in its folder;
-  // their points run together (a curve's before the next one's), so that
-  // no core idles while a continued curve's last chain runs
-  for (std::size_t k = 0; k < curves.size(); ++k) {
-    curves[k].out = family.folder / point_name(by, by_values[k]);
-    curves[k].force = false;  // the family's --force has emptied the folder already
-  }
+  // the curves' points run together (a curve's before the next one's), so
+  // that a core is not left idle while a continued curve's chains wait
   if (!table_only) {
+    // (the plans point into `curves`, which no longer changes size)
     std::vector<SweepPlan> plans;
     for (std::size_t k = 0; k < curves.size(); ++k) {
       std::printf("curve %zu/%zu: %s\n", k + 1, curves.size(), point_name(by, by_values[k]).c_str());

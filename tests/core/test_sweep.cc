@@ -33,6 +33,22 @@ nlohmann::json run_json(const fs::path& dir) {
   return nlohmann::json::parse(in);
 }
 
+// A copy of the single fiber, in `dir`, whose stretch fails its equilibrium
+// check where `condition` holds (a residual force of 1e-30 N is never
+// reached).
+fs::path fiber_failing_where(const fs::path& dir, const std::string& condition) {
+  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
+  const std::string key = "max_residual_force=\"${max_residual_force}\"/>\n  <Step label=\"activate\"";
+  const auto at = xml.find(key);
+  EXPECT_NE(at, std::string::npos);
+  if (at != std::string::npos)
+    xml.replace(at, std::string("max_residual_force=\"${max_residual_force}\"").size(),
+                "max_residual_force=\"" + condition + " ? 1e-30 : 0\"");
+  const fs::path file = dir / "fiber.xml";
+  test::write_text(file, xml);
+  return file;
+}
+
 TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
   TempDir dir("sweep");
   const std::string args = "sweep " + kFiber + " --vary strain=-0.1:0.1:0.1" + kRelax + " --out '" +
@@ -117,6 +133,15 @@ TEST(Sweep, AFamilyOfCurvesRunsOneSweepPerValueTabulatesAndPlotsThem) {
   ASSERT_EQ(run_myodem(plain, &out), 0) << out;
   EXPECT_EQ(run_myodem(plain + " --by alpha_max=0.5,1", &out), 2) << out;
   EXPECT_NE(out.find("is not a family of curves"), std::string::npos) << out;
+  // the second curve's folder holding another sweep: refused before the
+  // first curve's folder is touched
+  const fs::path first_manifest = f / "alpha_max=0.5" / "sweep.json";
+  const auto manifest_written = fs::last_write_time(first_manifest);
+  test::write_text(f / "alpha_max=1" / "sweep.json", "{}\n");
+  EXPECT_EQ(run_myodem(args, &out), 2) << out;
+  EXPECT_NE(out.find("alpha_max=1: holds another sweep"), std::string::npos) << out;
+  EXPECT_EQ(out.find("curve 1/2"), std::string::npos) << out;
+  EXPECT_EQ(fs::last_write_time(first_manifest), manifest_written);
 }
 
 // The curves of a family run together: with two jobs, while the first
@@ -149,6 +174,35 @@ TEST(Sweep, AFamilysCurvesRunTogetherEachContinuedFromItsOwnAnchor) {
   }
 }
 
+// Points failing in two curves of a continued family: each failure is
+// reported under its own curve, and only its own curve's chain stops.
+TEST(Sweep, AFamilysFailuresStayInTheirCurves) {
+  TempDir dir("family_fail");
+  // fails at strain x alpha_max > 0.07: alpha 0.5 at 0.2, alpha 1 from 0.1
+  const fs::path fiber = fiber_failing_where(dir.path(), "${strain} * ${alpha_max} > 0.07");
+  const fs::path f = dir / "f";
+  std::string out;
+  EXPECT_EQ(run_myodem("sweep '" + fiber.string() + "' --vary strain=-0.1:0.2:0.1 --continuation stretch" +
+                           " --by alpha_max=0.5,1" + kRelax + " -j 2 --out '" + f.string() + "'",
+                       &out),
+            1)
+      << out;
+  EXPECT_NE(out.find("point failed: alpha_max=0.5/strain=0.2 (log: "), std::string::npos) << out;
+  EXPECT_NE(out.find("point failed: alpha_max=1/strain=0.1 (log: "), std::string::npos) << out;
+  EXPECT_NE(out.find("point failed: alpha_max=1/strain=0.2 (not run: it continues from strain=0.1, which failed "
+                     "before the end of step 'stretch')"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(out.find("point failed: alpha_max=0.5/strain=0.1"), std::string::npos) << out;
+  auto rows = read_sweep_table(f / "table.csv", 2);
+  ASSERT_EQ(rows.size(), 8u) << out;
+  for (const std::string key : {"0.5,-0.1", "0.5,0", "0.5,0.1", "1,-0.1", "1,0"})
+    EXPECT_EQ(rows[key].status, "completed") << key;
+  EXPECT_EQ(rows["0.5,0.2"].status, "failed");
+  EXPECT_EQ(rows["1,0.1"].status, "failed");
+  EXPECT_EQ(rows["1,0.2"].status, "missing");
+}
+
 TEST(Sweep, AFamilyRefusesBadParametersBeforeAnyFolder) {
   TempDir dir("family_bad");
   const std::string base = "sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (dir / "f").string() + "'";
@@ -161,6 +215,14 @@ TEST(Sweep, AFamilyRefusesBadParametersBeforeAnyFolder) {
   EXPECT_NE(out.find("--by alphamax: the experiment declares no parameter 'alphamax'"), std::string::npos) << out;
   EXPECT_EQ(run_myodem(base + " --by alpha_max=1:0:0.5", &out), 2);
   EXPECT_NE(out.find("--by alpha_max=1:0:0.5: 'to' must be >= 'from'"), std::string::npos) << out;
+  // a value given twice would be one folder run twice at once
+  EXPECT_EQ(run_myodem(base + " --by alpha_max=1,0.5,1.0", &out), 2);
+  EXPECT_NE(out.find("--by alpha_max=1,0.5,1.0: the value 1 is given twice (values 1 and 3)"), std::string::npos)
+      << out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1,0" + kRelax + " --out '" + (dir / "f").string() + "'",
+                       &out),
+            2);
+  EXPECT_NE(out.find("--vary strain=0,0.1,0: the value 0 is given twice (values 1 and 3)"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir / "f"));
 }
 
@@ -203,17 +265,9 @@ TEST(Sweep, ContinuationGivesTheIndependentPointsForces) {
 
 TEST(Sweep, ContinuationDoesNotRunPointsBeyondAFailedOne) {
   TempDir dir("sweep_fail");
-  // a copy of the scenario whose stretch fails its equilibrium check above
-  // 5% strain (a residual force of 1e-30 N is never reached)
-  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
-  const std::string key = "max_residual_force=\"${max_residual_force}\"/>\n  <Step label=\"activate\"";
-  const auto at = xml.find(key);
-  ASSERT_NE(at, std::string::npos);
-  xml.replace(at, std::string("max_residual_force=\"${max_residual_force}\"").size(),
-              "max_residual_force=\"${strain} > 0.05 ? 1e-30 : 0\"");
-  test::write_text(dir / "fiber.xml", xml);
+  const fs::path fiber = fiber_failing_where(dir.path(), "${strain} > 0.05");
   std::string out;
-  EXPECT_EQ(run_myodem("sweep '" + (dir / "fiber.xml").string() + "' --vary strain=-0.1:0.2:0.1" + kRelax +
+  EXPECT_EQ(run_myodem("sweep '" + fiber.string() + "' --vary strain=-0.1:0.2:0.1" + kRelax +
                            " --continuation stretch --out '" + (dir / "s").string() + "'",
                        &out),
             1)
