@@ -481,11 +481,10 @@ CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, Sw
   t.columns = columns;
   return t;
 }
-}  // namespace
 
-SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
-  SweepResult result;
-  const CollectedTable t = collect_table(o, registry, result);
+// Writes a sweep's table.csv and its <SweepPlot>s from its collected table;
+// `result` is what collect_table() counted.
+SweepResult write_table_and_plots(const SweepOptions& o, const CollectedTable& t, SweepResult result) {
   const auto& experiment = t.experiment;
   const auto& columns = t.columns;
   const auto& rows = t.rows;
@@ -541,6 +540,13 @@ SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
     result.plots.push_back(file);
   }
   return result;
+}
+}  // namespace
+
+SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
+  SweepResult result;
+  const CollectedTable t = collect_table(o, registry, result);
+  return write_table_and_plots(o, t, result);
 }
 
 SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const std::vector<double>& by_values,
@@ -616,10 +622,10 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
   }
   std::vector<CollectedTable> tables;
   for (const SweepOptions& c : curves) {
-    const SweepResult r = tabulate_sweep(c, registry);
-    for (const auto& p : r.plots) family.plots.push_back(p);
     SweepResult counted;
     tables.push_back(collect_table(c, registry, counted));
+    const SweepResult r = write_table_and_plots(c, tables.back(), counted);
+    for (const auto& p : r.plots) family.plots.push_back(p);
     family.points += counted.points;
     family.completed += counted.completed;
   }
