@@ -21,7 +21,6 @@ Needs valgrind (Debian package valgrind) and, for the LAMMPS rows, lmp
 """
 
 import argparse
-import math
 import os
 import re
 import shutil
@@ -29,7 +28,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from lammps_compare import LAMMPS_INPUT, find_bench_step, parse_fields  # noqa: E402
+from lammps_compare import add_lattice_args, find_bench_step, parse_fields, write_lammps_input  # noqa: E402
 
 COLLECTED_RE = re.compile(r"Collected\s*:\s*(\d+)")
 MYODEM_KERNEL_RE = re.compile(r"spring_groups_(avx2|scalar)<")
@@ -68,15 +67,9 @@ def callgrind(cmd, out_file, kernel_re, cwd=None):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", default="build", help="myodem build folder (default: build)")
-    ap.add_argument("--nx", type=int, default=25)
-    ap.add_argument("--ny", type=int, default=20)
-    ap.add_argument("--nz", type=int, default=20)
+    add_lattice_args(ap)
     ap.add_argument("--low", type=int, default=20, help="steps of the first run (default 20)")
     ap.add_argument("--high", type=int, default=120, help="steps of the second run (default 120)")
-    ap.add_argument("--dt", type=float, default=1e-6, help="time step (s)")
-    ap.add_argument("--speed", type=float, default=1e-3, help="initial velocity components in +-speed (m/s)")
-    ap.add_argument("--gamma", type=float, default=1e-9, help="LAMMPS fix viscous gamma (N s/m)")
     ap.add_argument("--lmp", default="lmp", help="LAMMPS executable (default lmp); --no-lammps to skip")
     ap.add_argument("--no-lammps", action="store_true", help="count myodem only")
     ap.add_argument("--workdir", default="/tmp/myodem_instructions_compare")
@@ -114,11 +107,7 @@ def main():
         counts = []
         for steps in (args.low, args.high):
             script = os.path.join(args.workdir, "in.%d" % steps)
-            with open(script, "w") as out:
-                spacing = float(info["spacing"])
-                out.write(LAMMPS_INPUT.format(
-                    data=data, pair_cutoff=0.5 * spacing, k1=float(info["K1"]), k2=float(info["K2"]),
-                    r1=spacing, r2=math.sqrt(2.0) * spacing, gamma=args.gamma, dt=args.dt, steps=steps))
+            write_lammps_input(script, data, info, args, steps)
             counts.append(callgrind([lmp, "-in", script, "-log", "none", "-nocite"],
                                     os.path.join(args.workdir, "lammps.%d.callgrind" % steps),
                                     LAMMPS_KERNEL_RE, cwd=args.workdir))

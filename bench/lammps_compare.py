@@ -61,7 +61,7 @@ BONDS_READ_RE = re.compile(r"^\s*(\d+) bonds\s*$", re.M)
 
 
 def die(message):
-    print("lammps_compare.py: " + message, file=sys.stderr)
+    print(os.path.basename(sys.argv[0]) + ": " + message, file=sys.stderr)
     sys.exit(1)
 
 
@@ -77,6 +77,29 @@ def parse_fields(line):
     return {k: v for k, v in re.findall(r"(\w+)=(\S+)", line)}
 
 
+def add_lattice_args(ap):
+    """the lattice's options, shared with bench/instructions_compare.py"""
+    ap.add_argument("--build", default="build", help="myodem build folder (default: build)")
+    ap.add_argument("--nx", type=int, default=25)
+    ap.add_argument("--ny", type=int, default=20)
+    ap.add_argument("--nz", type=int, default=20)
+    ap.add_argument("--dt", type=float, default=1e-6, help="time step (s)")
+    ap.add_argument("--speed", type=float, default=1e-3,
+                    help="initial velocity components uniform in +-speed (m/s, default 1e-3); "
+                         "0: every bond stays at its rest length")
+    ap.add_argument("--gamma", type=float, default=1e-9, help="LAMMPS fix viscous gamma (N s/m)")
+
+
+def write_lammps_input(path, data, info, args, steps):
+    """the LAMMPS input for the data file `data` that myodem_bench_step wrote
+    (info: the fields it printed)"""
+    spacing = float(info["spacing"])
+    with open(path, "w") as out:
+        out.write(LAMMPS_INPUT.format(
+            data=data, pair_cutoff=0.5 * spacing, k1=float(info["K1"]), k2=float(info["K2"]),
+            r1=spacing, r2=math.sqrt(2.0) * spacing, gamma=args.gamma, dt=args.dt, steps=steps))
+
+
 def run(cmd, cwd=None):
     result = subprocess.run(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
@@ -87,10 +110,7 @@ def run(cmd, cwd=None):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--build", default="build", help="myodem build folder (default: build)")
-    ap.add_argument("--nx", type=int, default=25)
-    ap.add_argument("--ny", type=int, default=20)
-    ap.add_argument("--nz", type=int, default=20)
+    add_lattice_args(ap)
     ap.add_argument("--morton", action="store_true", help="myodem element order along a Morton curve")
     ap.add_argument("--kernel", default="shipped",
                     help="myodem spring kernel: shipped (plugins/BondSpring, default), "
@@ -98,11 +118,6 @@ def main():
     ap.add_argument("--pairs", type=int, default=5, help="number of A/B pairs (default 5)")
     ap.add_argument("--myodem-steps", type=int, default=10000)
     ap.add_argument("--lammps-steps", type=int, default=4000)
-    ap.add_argument("--dt", type=float, default=1e-6, help="time step (s)")
-    ap.add_argument("--speed", type=float, default=1e-3,
-                    help="initial velocity components uniform in +-speed (m/s, default 1e-3); "
-                         "0: every bond stays at its rest length")
-    ap.add_argument("--gamma", type=float, default=1e-9, help="fix viscous gamma (N s/m)")
     ap.add_argument("--cpu", default="1", help="core for taskset -c (default 1)")
     ap.add_argument("--lmp", default="lmp", help="LAMMPS executable (default lmp)")
     ap.add_argument("--workdir", default="/tmp/myodem_lammps_compare")
@@ -126,13 +141,8 @@ def main():
     data = os.path.join(args.workdir, "lattice.data")
     info = parse_fields(run([bench_step] + dims + ["--write-lammps", data]))
     nbonds = int(info["nbonds"])
-    spacing = float(info["spacing"])
     script = os.path.join(args.workdir, "in.lattice")
-    with open(script, "w") as out:
-        out.write(LAMMPS_INPUT.format(
-            data=data, pair_cutoff=0.5 * spacing, k1=float(info["K1"]), k2=float(info["K2"]),
-            r1=spacing, r2=math.sqrt(2.0) * spacing, gamma=args.gamma, dt=args.dt,
-            steps=args.lammps_steps))
+    write_lammps_input(script, data, info, args, args.lammps_steps)
 
     print("%s; myodem: %s --kernel %s" % (version, bench_step, args.kernel))
     print("lattice %dx%dx%d%s: %s elements, %d bonds, initial speed %g m/s; %s; %d pairs"
