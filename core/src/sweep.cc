@@ -159,14 +159,14 @@ int jobs_of(const SweepOptions& o) {
 // makes or writes any folder.
 SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const std::string& label,
                         bool check_only = false) {
-  // validate the experiment at every point before starting anything
+  // validate the experiment at its first and last values before starting anything
   auto first = o.overrides;
   first[o.variable] = format_number(o.values.front());
   auto experiment = load_experiment(o.experiment_file, first, registry);
-  for (double v : {o.values.front(), o.values.back()}) {
-    auto with = o.overrides;
-    with[o.variable] = format_number(v);
-    load_experiment(o.experiment_file, with, registry);
+  if (o.values.size() > 1) {
+    auto last = o.overrides;
+    last[o.variable] = format_number(o.values.back());
+    load_experiment(o.experiment_file, last, registry);
   }
   SweepPlan plan;
   plan.o = &o;
