@@ -38,7 +38,12 @@ from tendon to tendon), the cylinder upright (along z, the fibers clipped
 by its sides, shorter at the surface); --construction oblique or upright
 builds both one way (BuildEquivalentMTC README; the oblique cylinder at
 the paper's resolution relaxes in 48 minutes).
---set NAME=VALUE changes the protocol, e.g. --set ramp_duration=1.
+--set NAME=VALUE changes the protocol, e.g. --set ramp_duration=1, or a
+model parameter, e.g. --set ecm_compression=2; each goes to the scenarios
+that declare that Param (ecm_compression to the MTCs, not to the single
+fiber), and a name no scenario declares is refused before anything runs.
+The exit status is 1 if a run failed (the table and the chart are still
+written, the failed rows empty).
 """
 import argparse
 import concurrent.futures
@@ -77,13 +82,18 @@ ARCHITECTURES = [
 PENNATE_COARSE = {"fibers": "24", "element_radius": "1e-3", "aponeurosis_layers": "1", "finger_length": "1"}
 
 
+def scenario_params(scenario):
+    """{name: default value} of a scenario's <Param> elements."""
+    root = xml.etree.ElementTree.parse(os.path.join(ROOT, "xml_scenarios", scenario)).getroot()
+    return {param.get("name"): param.get("value") for param in root.iter("Param")}
+
+
 def default_param(scenario, name):
     """The default value of a scenario's <Param name=...>."""
-    root = xml.etree.ElementTree.parse(os.path.join(ROOT, "xml_scenarios", scenario)).getroot()
-    for param in root.iter("Param"):
-        if param.get("name") == name:
-            return param.get("value")
-    sys.exit(f"{scenario}: no Param '{name}'")
+    params = scenario_params(scenario)
+    if name not in params:
+        sys.exit(f"{scenario}: no Param '{name}'")
+    return params[name]
 
 
 def run_one(myodem, scenario, overrides, folder):
@@ -93,6 +103,10 @@ def run_one(myodem, scenario, overrides, folder):
         if v is not None:
             cmd += ["--set", f"{k}={v}"]
     done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if not os.path.exists(os.path.join(folder, "run.json")):
+        # refused before the run started (e.g. a bad parameter value): myodem's message
+        lines = [l for l in done.stdout.splitlines() if l.strip()]
+        return None, (lines[0] if lines else f"myodem exited with status {done.returncode}"), None
     with open(os.path.join(folder, "run.json")) as f:
         j = json.load(f)
     if j["status"] != "completed":
@@ -124,6 +138,17 @@ def main():
         if not eq or not name:
             sys.exit(f"--set {item}: expected NAME=VALUE")
         extra[name] = value
+    # each --set goes to the scenarios that declare it (e.g. ecm_compression
+    # to the MTCs, not to the single fiber); a name none declares is a typo
+    scenarios = sorted({a[1] for a in ARCHITECTURES} | {"pennate_mtc.xml"})
+    declared = {sc: scenario_params(sc) for sc in scenarios}
+    for name in extra:
+        missing = [sc for sc in scenarios if name not in declared[sc]]
+        if len(missing) == len(scenarios):
+            sys.exit(f"--set {name}={extra[name]}: no scenario run here has a Param '{name}' "
+                     f"({', '.join(scenarios)}); nothing was run")
+        if missing:
+            print(f"note: --set {name} is not passed to {', '.join(missing)} (no such Param)")
     myodem = os.path.join(args.build, "bin", "myodem")
     if not os.path.exists(myodem):
         sys.exit(f"{myodem}: not built (run scripts/build.sh)")
@@ -150,7 +175,7 @@ def main():
         if args.resolution == "coarse":
             overrides.update(coarse)
         fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
-        overrides.update(extra)
+        overrides.update({k: v for k, v in extra.items() if k in declared[scenario]})
         if scenario in ANGLED:
             name += ", " + overrides.get("construction", default_param(scenario, "construction"))
         jobs.append((name, scenario, paper, overrides, fibers))
@@ -160,7 +185,7 @@ def main():
             overrides.update(PENNATE_COARSE)
         overrides["angle"] = angle
         fibers = int(overrides.get("fibers", 400))
-        overrides.update(extra)
+        overrides.update({k: v for k, v in extra.items() if k in declared["pennate_mtc.xml"]})
         jobs.append((f"pennate, {angle} deg", "pennate_mtc.xml", None, overrides, fibers))
 
     print(f"maximal isometric force, {args.resolution} resolution, {args.protocol} protocol, "
@@ -175,8 +200,11 @@ def main():
             name, scenario, paper, fibers, folder = futures[future]
             force, message, j = future.result()
             print(f"  {name:26s} {'failed: ' + message if force is None else f'{force:.4g} N'}")
-            rows.append((name, scenario, fibers, force, paper, j["model"]["elements"], j["model"]["bonds"],
-                         j["timings"]["wall_seconds"], folder))
+            if j is None:  # no run folder: no model either
+                rows.append((name, scenario, fibers, None, paper, "", "", float("nan"), folder))
+            else:
+                rows.append((name, scenario, fibers, force, paper, j["model"]["elements"], j["model"]["bonds"],
+                             j["timings"]["wall_seconds"], folder))
     order = {job[0]: k for k, job in enumerate(jobs)}
     rows.sort(key=lambda r: order[r[0]])
 
@@ -193,7 +221,8 @@ def main():
             dev = 100.0 * (ratio - paper_ratio) / paper_ratio if paper is not None and force is not None else float("nan")
             w.writerow([name, fibers, ne, nb, "nan" if force is None else f"{force:.6g}", f"{ratio:.4f}",
                         "" if paper is None else paper, "" if paper is None else f"{paper_ratio:.4f}",
-                        "" if paper is None else f"{dev:+.1f}", f"{wall:.1f}", os.path.relpath(folder, args.out)])
+                        "" if paper is None or force is None else f"{dev:+.1f}", f"{wall:.1f}",
+                        os.path.relpath(folder, args.out)])
 
     # bar chart: the ratio per architecture, ours beside the paper's
     data = os.path.join(args.out, "max_isometric_force.dat")
@@ -230,6 +259,10 @@ plot 'max_isometric_force.dat' using 2:xtic(1) title 'myodem' lc rgb '#3366aa', 
     subprocess.run(["gnuplot", os.path.basename(script)], cwd=args.out, check=True)
     print(f"table: {table}")
     print(f"plot:  {os.path.join(args.out, 'max_isometric_force.png')}")
+    failed = [r[0] for r in rows if r[3] is None]
+    if failed:
+        sys.exit(f"{len(failed)} of {len(rows)} runs failed ({'; '.join(failed)}): see the messages above "
+                 "and each run folder")
 
 
 if __name__ == "__main__":

@@ -1,3 +1,15 @@
 myodem_add_test(test_single_fiber SOURCES test_single_fiber.cc LABELS scenarios)
 myodem_add_test(test_quasi_static SOURCES test_quasi_static.cc LABELS scenarios)
 myodem_add_test(test_architectures SOURCES test_architectures.cc LABELS scenarios)
+
+# scripts/max_isometric_force.py refuses a --set that no scenario declares
+# before it runs anything (a typo would otherwise fail every run)
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME scripts.max_isometric_force_refuses_unknown_set
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/max_isometric_force.py
+            --build ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/refused_set --set no_such_param=1)
+  set_tests_properties(scripts.max_isometric_force_refuses_unknown_set PROPERTIES
+    LABELS scenarios
+    PASS_REGULAR_EXPRESSION "--set no_such_param=1: no scenario run here has a Param 'no_such_param'.*nothing was run")
+endif()
