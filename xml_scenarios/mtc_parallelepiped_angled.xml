@@ -21,6 +21,7 @@
   <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
   <Param name="ramp_duration" value="10" unit="s" doc="activation ramp (equation 2, dt)"/>
   <Param name="ecm_compression" value="10" unit="1" doc="ECM compression stiffness / tension stiffness, except along the fibers (Figure 6b branch 2; not given by the paper)"/>
+  <Param name="ecm_axial_angle" value="30" unit="deg" doc="ECM pairs within this angle of the fiber direction keep the tension stiffness in compression (family ecm_axial; not given by the paper)"/>
   <Param name="epimysium_modulus" value="0.1e6" unit="Pa" doc="epimysium Young's modulus (not given by the paper)"/>
   <Param name="contact_stiffness" value="100" unit="N/m" doc="fiber-fiber contact penalty stiffness (Figure 6b branch 3)"/>
   <Param name="contact_skin" value="0" unit="m" doc="Verlet skin of the contact list (0: 0.2 x the mean radius); one radius (3e-4) refreshes far less often in relaxation runs of the 400-fiber models (SphereContact README)"/>
@@ -36,7 +37,7 @@
   <Param name="max_iterations" value="1000000" unit="1" doc="relax: iterations allowed per load level"/>
 
   <Step label="build">
-    <BuildEquivalentMTC shape="parallelepiped" construction="${construction}" fiber_angle="${angle}" fibers="${fibers}" element_radius="${element_radius}"/>
+    <BuildEquivalentMTC shape="parallelepiped" construction="${construction}" fiber_angle="${angle}" fibers="${fibers}" element_radius="${element_radius}" ecm_axial_angle="${ecm_axial_angle}"/>
   </Step>
 
   <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
