@@ -140,7 +140,8 @@ def main():
         extra[name] = value
     # each --set goes to the scenarios that declare it (e.g. ecm_compression
     # to the MTCs, not to the single fiber); a name none declares is a typo
-    scenarios = sorted({a[1] for a in ARCHITECTURES} | {"pennate_mtc.xml"})
+    angles = [a for a in args.angles.split(",") if a]
+    scenarios = sorted({a[1] for a in ARCHITECTURES} | ({"pennate_mtc.xml"} if angles else set()))
     declared = {sc: scenario_params(sc) for sc in scenarios}
     for name in extra:
         missing = [sc for sc in scenarios if name not in declared[sc]]
@@ -179,7 +180,7 @@ def main():
         if scenario in ANGLED:
             name += ", " + overrides.get("construction", default_param(scenario, "construction"))
         jobs.append((name, scenario, paper, overrides, fibers))
-    for angle in [a for a in args.angles.split(",") if a]:
+    for angle in angles:
         overrides = protocol("pennate_mtc.xml")
         if args.resolution == "coarse":
             overrides.update(PENNATE_COARSE)
