@@ -159,6 +159,19 @@ int main(int argc, char** argv) {
       parse_vary(sweep_vary, o.variable, o.values);
       o.overrides = parse_sets(sweep_sets);
       if (o.overrides.count(o.variable)) throw Error("--set " + o.variable + " conflicts with --vary " + o.variable);
+      {
+        // the swept name must be a parameter: said here as --vary (each
+        // point would otherwise be refused as a --set of its value)
+        const auto experiment = load_experiment(o.experiment_file, o.overrides, registry);
+        if (!experiment->param(o.variable)) {
+          std::vector<std::string> names;
+          for (const ParamDecl& p : experiment->params) names.push_back(p.name);
+          std::string list;
+          for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+          throw Error(sweep_file + ": --vary " + sweep_vary + ": the experiment declares no parameter '" + o.variable +
+                      "'" + did_you_mean(o.variable, names) + (list.empty() ? "" : "; declared: " + list));
+        }
+      }
       o.out = sweep_out;
       o.jobs = sweep_jobs;
       o.force = sweep_force;

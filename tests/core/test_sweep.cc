@@ -223,6 +223,14 @@ TEST(Sweep, AFamilyRefusesBadParametersBeforeAnyFolder) {
                        &out),
             2);
   EXPECT_NE(out.find("--vary strain=0,0.1,0: the value 0 is given twice (values 1 and 3)"), std::string::npos) << out;
+  // a swept name the experiment does not declare is named as --vary's
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strian=0,0.1" + kRelax + " --out '" + (dir / "f").string() + "'",
+                       &out),
+            2);
+  EXPECT_NE(out.find("--vary strian=0,0.1: the experiment declares no parameter 'strian' (did you mean 'strain'?)"),
+            std::string::npos)
+      << out;
+  EXPECT_FALSE(fs::exists(dir / "f"));
   EXPECT_FALSE(fs::exists(dir / "f"));
 }
 
