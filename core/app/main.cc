@@ -9,6 +9,7 @@
 #include <iostream>
 
 #include "experiment.h"
+#include "expression.h"
 #include "myodem/version.h"
 #include "registry.h"
 #include "run_output.h"
@@ -160,17 +161,12 @@ int main(int argc, char** argv) {
       o.overrides = parse_sets(sweep_sets);
       if (o.overrides.count(o.variable)) throw Error("--set " + o.variable + " conflicts with --vary " + o.variable);
       {
-        // the swept name must be a parameter: said here as --vary (each
-        // point would otherwise be refused as a --set of its value)
-        const auto experiment = load_experiment(o.experiment_file, o.overrides, registry);
-        if (!experiment->param(o.variable)) {
-          std::vector<std::string> names;
-          for (const ParamDecl& p : experiment->params) names.push_back(p.name);
-          std::string list;
-          for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
-          throw Error(sweep_file + ": --vary " + sweep_vary + ": the experiment declares no parameter '" + o.variable +
-                      "'" + did_you_mean(o.variable, names) + (list.empty() ? "" : "; declared: " + list));
-        }
+        // the swept name must be a parameter, said as --vary's (the sweep
+        // would otherwise refuse it as a --set of its first value); read at
+        // the first value, as the sweep reads it
+        auto first = o.overrides;
+        first[o.variable] = format_number(o.values.front());
+        load_experiment(o.experiment_file, first, registry, {{o.variable, "--vary " + sweep_vary}});
       }
       o.out = sweep_out;
       o.jobs = sweep_jobs;

@@ -360,7 +360,8 @@ struct XmlDoc {
 
 std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                                             const std::map<std::string, std::string>& overrides,
-                                            PluginRegistry& registry) {
+                                            PluginRegistry& registry,
+                                            const std::map<std::string, std::string>& options) {
   Reader reader{file.string(), registry, {}};
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) throw Error(file.string() + ": no such experiment file");
@@ -421,8 +422,10 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       const auto names = reader.param_names();
       std::string list;
       for (const auto& p : names) list += (list.empty() ? "" : ", ") + p;
-      throw Error(file.string() + ": --set " + name + "=" + value + ": the experiment declares no parameter '" +
-                  name + "'" + did_you_mean(name, names) + (list.empty() ? "" : "; declared: " + list));
+      const auto option = options.find(name);
+      throw Error(file.string() + ": " + (option != options.end() ? option->second : "--set " + name + "=" + value) +
+                  ": the experiment declares no parameter '" + name + "'" + did_you_mean(name, names) +
+                  (list.empty() ? "" : "; declared: " + list));
     }
   }
   experiment->params = reader.params;

@@ -111,12 +111,14 @@ struct Experiment {
 };
 
 // Reads and validates `file`. `overrides` are --set name=value pairs; an
-// unknown name is an error. Plugin folders named in the file are loaded
-// into `registry`.
+// unknown name is an error, named as "--set name=value" or as
+// `options[name]` when given (e.g. "--vary strain=0:0.1:0.01"). Plugin
+// folders named in the file are loaded into `registry`.
 std::unique_ptr<Experiment> load_experiment(
     const std::filesystem::path& file,
     const std::map<std::string, std::string>& overrides,
-    PluginRegistry& registry);
+    PluginRegistry& registry,
+    const std::map<std::string, std::string>& options = {});
 
 // Parses "name=value" (for --set). Throws Error.
 std::pair<std::string, std::string> parse_assignment(const std::string& text);

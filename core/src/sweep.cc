@@ -153,6 +153,35 @@ int jobs_of(const SweepOptions& o) {
   return o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
+// What a sweep's sweep.json records: the experiment, the variable and its
+// values, the --set overrides and --continuation.
+nlohmann::ordered_json sweep_manifest(const SweepOptions& o) {
+  nlohmann::ordered_json wanted;
+  wanted["experiment_file"] = fs::absolute(o.experiment_file).lexically_normal().string();
+  wanted["variable"] = o.variable;
+  wanted["values"] = o.values;
+  nlohmann::ordered_json fixed = nlohmann::ordered_json::object();
+  for (const auto& [k, v] : o.overrides) fixed[k] = v;
+  wanted["set"] = fixed;
+  if (!o.continuation.empty()) wanted["continuation"] = o.continuation;
+  return wanted;
+}
+
+// Whether the sweep.json at `file` records the sweep `wanted` (false when
+// it cannot be read, is not a JSON object, or differs in any field).
+bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted) {
+  std::ifstream in(file);
+  const nlohmann::ordered_json have = nlohmann::ordered_json::parse(in, nullptr, false);
+  if (!have.is_object()) return false;
+  auto field = [](const nlohmann::ordered_json& j, const char* key) {
+    const auto it = j.find(key);
+    return it == j.end() ? nlohmann::ordered_json() : *it;
+  };
+  for (const char* key : {"experiment_file", "variable", "values", "set", "continuation"})
+    if (field(have, key) != field(wanted, key)) return false;
+  return true;
+}
+
 // With check_only, refuses what prepare_sweep would refuse (the experiment
 // at its first and last values, --continuation, a folder holding something
 // else) and touches nothing: a family checks every curve so before it
@@ -198,20 +227,9 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   // a sweep folder belongs to one sweep: refuse to mix two
   std::error_code ec;
   const fs::path manifest = result.folder / "sweep.json";
-  nlohmann::ordered_json wanted;
-  wanted["experiment_file"] = fs::absolute(o.experiment_file).lexically_normal().string();
-  wanted["variable"] = o.variable;
-  wanted["values"] = o.values;
-  nlohmann::ordered_json fixed = nlohmann::ordered_json::object();
-  for (const auto& [k, v] : o.overrides) fixed[k] = v;
-  wanted["set"] = fixed;
-  if (!o.continuation.empty()) wanted["continuation"] = o.continuation;
+  const nlohmann::ordered_json wanted = sweep_manifest(o);
   if (fs::exists(manifest, ec) && !o.force) {
-    std::ifstream in(manifest);
-    nlohmann::ordered_json have = nlohmann::ordered_json::parse(in, nullptr, false);
-    if (have.is_discarded() || have["experiment_file"] != wanted["experiment_file"] ||
-        have["variable"] != wanted["variable"] || have["set"] != wanted["set"] || have["values"] != wanted["values"] ||
-        have.value("continuation", std::string()) != o.continuation)
+    if (!manifest_matches(manifest, wanted))
       throw Error(result.folder.string() + ": holds another sweep (see its sweep.json); nothing was touched. "
                   "Use --out for a new folder, or --force to start this one again");
   } else if (fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec)) {
@@ -384,6 +402,8 @@ void run_points(std::vector<SweepPlan>& plans, int jobs, bool terminal) {
       std::printf("  point failed: %s%s\n", plan.label.empty() ? "" : (plan.label + "/").c_str(), f.c_str());
 }
 
+// table.csv and the plots of a sweep just run (its folder is its own)
+SweepResult tabulate_points(const SweepOptions& o, PluginRegistry& registry);
 }  // namespace
 
 SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
@@ -391,7 +411,7 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
   plans.push_back(prepare_sweep(o, registry, ""));
   run_points(plans, jobs_of(o), o.terminal);
   SweepResult result = plans.front().result;
-  const SweepResult table = tabulate_sweep(o, registry);
+  const SweepResult table = tabulate_points(o, registry);
   result.table = table.table;
   result.plots = table.plots;
   result.completed = table.completed;
@@ -502,8 +522,11 @@ SweepResult write_table_and_plots(const SweepOptions& o, const CollectedTable& t
       for (double x : rows[r]) out << ',' << (std::isfinite(x) ? format_number(x) : "nan");
       out << ',' << statuses[r] << '\n';
     }
+    if (!out) throw Error(result.table.string() + ": cannot write");
   }
-  fs::rename(result.table.string() + ".tmp", result.table);
+  std::error_code ec;
+  fs::rename(result.table.string() + ".tmp", result.table, ec);
+  if (ec) throw Error(result.table.string() + ": cannot write: " + ec.message());
   // the plots
   for (const auto& plot : experiment->plots) {
     PlotSpecPng png;
@@ -541,11 +564,30 @@ SweepResult write_table_and_plots(const SweepOptions& o, const CollectedTable& t
   }
   return result;
 }
+
+// --table-only: the folder must hold this very sweep (its sweep.json), so
+// that no other sweep's table and plots are overwritten
+void check_tabulated(const fs::path& folder, const SweepOptions& o) {
+  std::error_code ec;
+  const fs::path manifest = folder / "sweep.json";
+  if (!fs::exists(manifest, ec))
+    throw Error(folder.string() + ": no sweep.json: no sweep to tabulate here (run it first, or give its --out)");
+  if (!manifest_matches(manifest, sweep_manifest(o)))
+    throw Error(folder.string() + ": holds another sweep (see its sweep.json); nothing was touched. Give the "
+                "sweep's own --vary, --set and --continuation to rebuild its table");
+}
+
+SweepResult tabulate_points(const SweepOptions& o, PluginRegistry& registry) {
+  SweepResult result;
+  const CollectedTable t = collect_table(o, registry, result);
+  return write_table_and_plots(o, t, result);
+}
 }  // namespace
 
 SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
   SweepResult result;
   const CollectedTable t = collect_table(o, registry, result);
+  check_tabulated(result.folder, o);
   return write_table_and_plots(o, t, result);
 }
 
@@ -599,7 +641,15 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
   // and every curve's folder, before any folder is made or written
   if (!o.force && !table_only)
     for (const SweepOptions& c : curves) prepare_sweep(c, registry, "", true);
-  if (table_only && !fs::exists(manifest, ec)) throw Error(family.folder.string() + ": no family.json: nothing to tabulate");
+  if (table_only) {
+    if (!fs::exists(manifest, ec)) throw Error(family.folder.string() + ": no family.json: nothing to tabulate");
+    std::ifstream in(manifest);
+    if (nlohmann::ordered_json::parse(in, nullptr, false) != wanted)
+      throw Error(family.folder.string() + ": holds another family of curves (see its family.json); nothing was "
+                  "touched. Give the family's own --vary and --by to rebuild its tables");
+    // every curve's folder holds its own sweep, before any table is written
+    for (const SweepOptions& c : curves) check_tabulated(c.out, c);
+  }
   if (o.force && !table_only) fs::remove_all(family.folder, ec);
   if (!table_only) {
     fs::create_directories(family.folder, ec);
@@ -650,7 +700,8 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     }
     if (!out) throw Error(family.table.string() + ": cannot write");
   }
-  fs::rename(family.table.string() + ".tmp", family.table);
+  fs::rename(family.table.string() + ".tmp", family.table, ec);
+  if (ec) throw Error(family.table.string() + ": cannot write: " + ec.message());
   // for each column of each <SweepPlot>, one line per curve
   for (const auto& plot : e.plots) {
     for (const auto& name : plot.columns) {

@@ -238,6 +238,82 @@ TEST(Sweep, AFamilyRefusesBadParametersBeforeAnyFolder) {
 // the activation): a point continued from its neighbour's stretched state
 // reaches the equilibrium an independent point reaches, within the
 // relaxation's tolerance.
+TEST(Sweep, TableOnlyRebuildsOnlyItsOwnSweepsTables) {
+  TempDir dir("table_only");
+  const std::string plain = (dir / "s").string(), fam = (dir / "f").string();
+  std::string out;
+  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=-0.1:0.1:0.1" + kRelax + " --out '" + plain + "'", &out), 0)
+      << out;
+  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --by alpha_max=0.5,1 --out '" + fam + "'",
+                       &out),
+            0)
+      << out;
+  const std::string table = test::read_text(dir / "s" / "table.csv");
+  const std::string family_table = test::read_text(dir / "f" / "table.csv");
+  // the same sweep: the same table again
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=-0.1:0.1:0.1" + kRelax + " --out '" + plain + "' --table-only",
+                       &out),
+            0)
+      << out;
+  EXPECT_EQ(test::read_text(dir / "s" / "table.csv"), table);
+  // other values, another --set, a family's or a missing folder: refused, nothing written
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0:0.3:0.1" + kRelax + " --out '" + plain + "' --table-only",
+                       &out),
+            2);
+  EXPECT_NE(out.find(": holds another sweep (see its sweep.json); nothing was touched"), std::string::npos) << out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=-0.1:0.1:0.1" + kRelax + " --set alpha_max=0.5 --out '" +
+                           plain + "' --table-only",
+                       &out),
+            2);
+  EXPECT_EQ(test::read_text(dir / "s" / "table.csv"), table);
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --by alpha_max=1 --out '" + fam +
+                           "' --table-only",
+                       &out),
+            2);
+  EXPECT_NE(out.find(": holds another family of curves"), std::string::npos) << out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0:0.1:0.1" + kRelax + " --by alpha_max=0.5,1 --set fmax=0.2 --out '" +
+                           fam + "' --table-only",
+                       &out),
+            2);
+  EXPECT_NE(out.find("alpha_max=0.5: holds another sweep"), std::string::npos) << out;
+  EXPECT_EQ(test::read_text(dir / "f" / "table.csv"), family_table);
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (dir / "none").string() +
+                           "' --table-only",
+                       &out),
+            2);
+  EXPECT_NE(out.find("none: no sweep.json: no sweep to tabulate here"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "none"));
+}
+
+TEST(Sweep, ASweepJsonThatIsNotAnObjectIsAnotherSweeps) {
+  TempDir dir("manifest_array");
+  fs::create_directories(dir / "a");
+  test::write_text(dir / "a" / "sweep.json", "[1]\n");
+  std::string out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (dir / "a").string() + "'", &out),
+            2);
+  EXPECT_NE(out.find(": holds another sweep (see its sweep.json); nothing was touched"), std::string::npos) << out;
+  EXPECT_EQ(test::read_text(dir / "a" / "sweep.json"), "[1]\n");
+}
+
+TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
+  // the sweep reads the experiment at its values, not at the default
+  TempDir dir("no_default");
+  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
+  const std::string key = "<Param name=\"strain\" value=\"";
+  const auto at = xml.find(key);
+  ASSERT_NE(at, std::string::npos);
+  xml.replace(at + key.size(), xml.find('"', at + key.size()) - (at + key.size()), "unset");
+  const fs::path file = dir / "fiber.xml";
+  test::write_text(file, xml);
+  std::string out;
+  EXPECT_EQ(run_myodem("sweep '" + file.string() + "' --vary strain=0,0.1" + kRelax + " --out '" + (dir / "s").string() +
+                           "'",
+                       &out),
+            0)
+      << out;
+}
+
 TEST(Sweep, ContinuationGivesTheIndependentPointsForces) {
   TempDir dir("sweep_cont");
   const std::string vary = " --vary strain=-0.2:0.2:0.1" + kRelax;
