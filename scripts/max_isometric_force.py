@@ -41,7 +41,9 @@ the paper's resolution relaxes in 48 minutes).
 --set NAME=VALUE changes the protocol, e.g. --set ramp_duration=1, or a
 model parameter, e.g. --set ecm_compression=2; each goes to the scenarios
 that declare that Param (ecm_compression to the MTCs, not to the single
-fiber), and a name no scenario declares is refused before anything runs.
+fiber), and a name no scenario declares is refused before anything runs,
+as are strain, angle and construction (the table's own: 0 strain,
+Figure 4's angles and --angles, --construction).
 The exit status is 1 if a run failed (the table and the chart are still
 written, the failed rows empty).
 """
@@ -67,6 +69,10 @@ PAPER_TIMING = dict(COARSE_TIMING, settle="0.3")
 # activation at alpha 0.5 and 1 and twice at 1
 RELAX = {"solver": "relax", "load_levels": "4", "force_tolerance": "1e-4", "stretch_duration": "0.05",
          "settle": "0.1", "ramp_duration": "0.1"}
+# parameters the table itself is defined by, not to be changed by --set
+RESERVED = {"strain": "the maximal isometric force is at 0 strain, which every run uses",
+            "angle": "the equivalent MTCs' angles are Figure 4's; the pennate MTCs' are --angles",
+            "construction": "use --construction"}
 # scenarios with a contact list (contact_skin) and with a construction
 MTC_SCENARIOS = ("mtc_parallelepiped_aligned.xml", "mtc_parallelepiped_angled.xml", "mtc_cylinder_angled.xml",
                  "pennate_mtc.xml")
@@ -107,8 +113,11 @@ def run_one(myodem, scenario, overrides, folder):
         # refused before the run started (e.g. a bad parameter value): myodem's message
         lines = [l for l in done.stdout.splitlines() if l.strip()]
         return None, (lines[0] if lines else f"myodem exited with status {done.returncode}"), None
-    with open(os.path.join(folder, "run.json")) as f:
-        j = json.load(f)
+    try:
+        with open(os.path.join(folder, "run.json")) as f:
+            j = json.load(f)
+    except ValueError as e:  # e.g. a run killed while it wrote run.json
+        return None, f"{folder}/run.json unreadable ({e})", None
     if j["status"] != "completed":
         return None, j.get("message", "failed"), j
     final = j["steps"][-1]["final"]
@@ -138,6 +147,10 @@ def main():
         if not eq or not name:
             sys.exit(f"--set {item}: expected NAME=VALUE")
         extra[name] = value
+    # what the table is about is the script's: its own options set it
+    for name, why in RESERVED.items():
+        if name in extra:
+            sys.exit(f"--set {name}={extra[name]}: {why}; nothing was run")
     # each --set goes to the scenarios that declare it (e.g. ecm_compression
     # to the MTCs, not to the single fiber); a name none declares is a typo
     angles = [a for a in args.angles.split(",") if a]
@@ -175,8 +188,8 @@ def main():
         overrides = protocol(scenario)
         if args.resolution == "coarse":
             overrides.update(coarse)
-        fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
         overrides.update({k: v for k, v in extra.items() if k in declared[scenario]})
+        fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
         if scenario in ANGLED:
             name += ", " + overrides.get("construction", default_param(scenario, "construction"))
         jobs.append((name, scenario, paper, overrides, fibers))
@@ -185,8 +198,8 @@ def main():
         if args.resolution == "coarse":
             overrides.update(PENNATE_COARSE)
         overrides["angle"] = angle
-        fibers = int(overrides.get("fibers", 400))
         overrides.update({k: v for k, v in extra.items() if k in declared["pennate_mtc.xml"]})
+        fibers = int(overrides.get("fibers", 400))
         jobs.append((f"pennate, {angle} deg", "pennate_mtc.xml", None, overrides, fibers))
 
     print(f"maximal isometric force, {args.resolution} resolution, {args.protocol} protocol, "
