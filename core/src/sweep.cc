@@ -402,8 +402,7 @@ void run_points(std::vector<SweepPlan>& plans, int jobs, bool terminal) {
       std::printf("  point failed: %s%s\n", plan.label.empty() ? "" : (plan.label + "/").c_str(), f.c_str());
 }
 
-// table.csv and the plots of a sweep just run (its folder is its own)
-SweepResult tabulate_points(const SweepOptions& o, PluginRegistry& registry);
+SweepResult tabulate(const SweepOptions& o, PluginRegistry& registry, bool check_folder);
 }  // namespace
 
 SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
@@ -411,7 +410,7 @@ SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
   plans.push_back(prepare_sweep(o, registry, ""));
   run_points(plans, jobs_of(o), o.terminal);
   SweepResult result = plans.front().result;
-  const SweepResult table = tabulate_points(o, registry);
+  const SweepResult table = tabulate(o, registry, false);
   result.table = table.table;
   result.plots = table.plots;
   result.completed = table.completed;
@@ -577,19 +576,18 @@ void check_tabulated(const fs::path& folder, const SweepOptions& o) {
                 "sweep's own --vary, --set and --continuation to rebuild its table");
 }
 
-SweepResult tabulate_points(const SweepOptions& o, PluginRegistry& registry) {
+// table.csv and the plots from the points in the sweep's folder; with
+// check_folder (--table-only) only if the folder holds this very sweep
+// (after a run it does: the run wrote its sweep.json)
+SweepResult tabulate(const SweepOptions& o, PluginRegistry& registry, bool check_folder) {
   SweepResult result;
   const CollectedTable t = collect_table(o, registry, result);
+  if (check_folder) check_tabulated(result.folder, o);
   return write_table_and_plots(o, t, result);
 }
 }  // namespace
 
-SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) {
-  SweepResult result;
-  const CollectedTable t = collect_table(o, registry, result);
-  check_tabulated(result.folder, o);
-  return write_table_and_plots(o, t, result);
-}
+SweepResult tabulate_sweep(const SweepOptions& o, PluginRegistry& registry) { return tabulate(o, registry, true); }
 
 SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const std::vector<double>& by_values,
                              PluginRegistry& registry, bool table_only) {
@@ -626,30 +624,26 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
   wanted["variable"] = o.variable;
   wanted["by"] = by;
   wanted["by_values"] = by_values;
-  if (!o.force && !table_only) {
+  if (table_only || !o.force) {
     if (fs::exists(manifest, ec)) {
       std::ifstream in(manifest);
-      const auto have = nlohmann::ordered_json::parse(in, nullptr, false);
-      if (have.is_discarded() || have != wanted)
+      if (nlohmann::ordered_json::parse(in, nullptr, false) != wanted)
         throw Error(family.folder.string() + ": holds another family of curves (see its family.json); nothing was "
-                    "touched. Use --out for a new folder, or --force to start this one again");
+                    "touched. " +
+                    (table_only ? "Give the family's own --vary and --by to rebuild its tables"
+                                : "Use --out for a new folder, or --force to start this one again"));
+    } else if (table_only) {
+      throw Error(family.folder.string() + ": no family.json: nothing to tabulate");
     } else if (fs::exists(family.folder, ec) && !fs::is_empty(family.folder, ec)) {
       throw Error(family.folder.string() + ": exists and is not a family of curves; nothing was touched (use --out or "
                   "--force)");
     }
   }
-  // and every curve's folder, before any folder is made or written
-  if (!o.force && !table_only)
-    for (const SweepOptions& c : curves) prepare_sweep(c, registry, "", true);
-  if (table_only) {
-    if (!fs::exists(manifest, ec)) throw Error(family.folder.string() + ": no family.json: nothing to tabulate");
-    std::ifstream in(manifest);
-    if (nlohmann::ordered_json::parse(in, nullptr, false) != wanted)
-      throw Error(family.folder.string() + ": holds another family of curves (see its family.json); nothing was "
-                  "touched. Give the family's own --vary and --by to rebuild its tables");
-    // every curve's folder holds its own sweep, before any table is written
+  // and every curve's folder, before any folder is made or any table written
+  if (table_only)
     for (const SweepOptions& c : curves) check_tabulated(c.out, c);
-  }
+  else if (!o.force)
+    for (const SweepOptions& c : curves) prepare_sweep(c, registry, "", true);
   if (o.force && !table_only) fs::remove_all(family.folder, ec);
   if (!table_only) {
     fs::create_directories(family.folder, ec);

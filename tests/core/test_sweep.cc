@@ -242,45 +242,28 @@ TEST(Sweep, TableOnlyRebuildsOnlyItsOwnSweepsTables) {
   TempDir dir("table_only");
   const std::string plain = (dir / "s").string(), fam = (dir / "f").string();
   std::string out;
-  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=-0.1:0.1:0.1" + kRelax + " --out '" + plain + "'", &out), 0)
-      << out;
-  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --by alpha_max=0.5,1 --out '" + fam + "'",
-                       &out),
-            0)
-      << out;
+  // `myodem sweep` on the single fiber, relaxed, into `folder`
+  auto sweep = [&](const std::string& args, const std::string& folder) {
+    return run_myodem("sweep " + kFiber + " " + args + kRelax + " --out '" + folder + "'", &out);
+  };
+  ASSERT_EQ(sweep("--vary strain=-0.1:0.1:0.1", plain), 0) << out;
+  ASSERT_EQ(sweep("--vary strain=0,0.1 --by alpha_max=0.5,1", fam), 0) << out;
   const std::string table = test::read_text(dir / "s" / "table.csv");
   const std::string family_table = test::read_text(dir / "f" / "table.csv");
   // the same sweep: the same table again
-  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=-0.1:0.1:0.1" + kRelax + " --out '" + plain + "' --table-only",
-                       &out),
-            0)
-      << out;
+  EXPECT_EQ(sweep("--vary strain=-0.1:0.1:0.1 --table-only", plain), 0) << out;
   EXPECT_EQ(test::read_text(dir / "s" / "table.csv"), table);
   // other values, another --set, a family's or a missing folder: refused, nothing written
-  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0:0.3:0.1" + kRelax + " --out '" + plain + "' --table-only",
-                       &out),
-            2);
+  EXPECT_EQ(sweep("--vary strain=0:0.3:0.1 --table-only", plain), 2);
   EXPECT_NE(out.find(": holds another sweep (see its sweep.json); nothing was touched"), std::string::npos) << out;
-  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=-0.1:0.1:0.1" + kRelax + " --set alpha_max=0.5 --out '" +
-                           plain + "' --table-only",
-                       &out),
-            2);
+  EXPECT_EQ(sweep("--vary strain=-0.1:0.1:0.1 --set alpha_max=0.5 --table-only", plain), 2);
   EXPECT_EQ(test::read_text(dir / "s" / "table.csv"), table);
-  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --by alpha_max=1 --out '" + fam +
-                           "' --table-only",
-                       &out),
-            2);
+  EXPECT_EQ(sweep("--vary strain=0,0.1 --by alpha_max=1 --table-only", fam), 2);
   EXPECT_NE(out.find(": holds another family of curves"), std::string::npos) << out;
-  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0:0.1:0.1" + kRelax + " --by alpha_max=0.5,1 --set fmax=0.2 --out '" +
-                           fam + "' --table-only",
-                       &out),
-            2);
+  EXPECT_EQ(sweep("--vary strain=0:0.1:0.1 --by alpha_max=0.5,1 --set fmax=0.2 --table-only", fam), 2);
   EXPECT_NE(out.find("alpha_max=0.5: holds another sweep"), std::string::npos) << out;
   EXPECT_EQ(test::read_text(dir / "f" / "table.csv"), family_table);
-  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (dir / "none").string() +
-                           "' --table-only",
-                       &out),
-            2);
+  EXPECT_EQ(sweep("--vary strain=0,0.1 --table-only", (dir / "none").string()), 2);
   EXPECT_NE(out.find("none: no sweep.json: no sweep to tabulate here"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir / "none"));
 }
