@@ -94,14 +94,6 @@ def scenario_params(scenario):
     return {param.get("name"): param.get("value") for param in root.iter("Param")}
 
 
-def default_param(scenario, name):
-    """The default value of a scenario's <Param name=...>."""
-    params = scenario_params(scenario)
-    if name not in params:
-        sys.exit(f"{scenario}: no Param '{name}'")
-    return params[name]
-
-
 def run_one(myodem, scenario, overrides, folder):
     cmd = [myodem, "run", os.path.join(ROOT, "xml_scenarios", scenario), "--quiet", "--force", "--out", folder,
            "--set", "strain=0"]
@@ -191,7 +183,7 @@ def main():
         overrides.update({k: v for k, v in extra.items() if k in declared[scenario]})
         fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
         if scenario in ANGLED:
-            name += ", " + overrides.get("construction", default_param(scenario, "construction"))
+            name += ", " + overrides.get("construction", declared[scenario]["construction"])
         jobs.append((name, scenario, paper, overrides, fibers))
     for angle in angles:
         overrides = protocol("pennate_mtc.xml")
