@@ -202,7 +202,7 @@ int main(int argc, char** argv) {
         throw Error("--initial-state " + run_initial_state + ": no such file");
       check_state_file_header(run_initial_state);
     }
-    const fs::path dir = create_run_dir(experiment->out_dir, experiment->name, run_out, run_force);
+    const fs::path dir = create_run_dir(experiment->out_dir, experiment->name, run_out, run_force, run_file);
     RunOptions options;
     options.run_dir = dir;
     options.terminal = isatty(STDOUT_FILENO);

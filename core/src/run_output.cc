@@ -15,7 +15,40 @@ namespace myodem {
 
 namespace fs = std::filesystem;
 
-fs::path create_run_dir(const fs::path& out_dir, const std::string& name, const fs::path& explicit_dir, bool force) {
+namespace {
+// `inner` is `outer` or inside it (both made absolute and normal; symlinks
+// resolved where they exist)
+bool is_within(const fs::path& inner, const fs::path& outer) {
+  std::error_code ec;
+  const fs::path a = fs::weakly_canonical(fs::absolute(inner, ec), ec);
+  const fs::path b = fs::weakly_canonical(fs::absolute(outer, ec), ec);
+  auto ai = a.begin();
+  for (auto bi = b.begin(); bi != b.end(); ++bi, ++ai) {
+    if (bi->empty()) continue;  // a trailing separator
+    if (ai == a.end() || *ai != *bi) return false;
+  }
+  return true;
+}
+}  // namespace
+
+void check_force_replaceable(const fs::path& dir, const std::vector<std::string>& markers, const std::string& what,
+                             const fs::path& keep) {
+  std::error_code ec;
+  if (is_within(fs::current_path(ec), dir))
+    throw Error(dir.string() + ": is the current folder or holds it; --force does not empty it (nothing was touched)");
+  if (!keep.empty() && is_within(keep, dir))
+    throw Error(dir.string() + ": holds the experiment file " + keep.string() +
+                "; --force would delete it (nothing was touched; choose another --out)");
+  for (const std::string& m : markers)
+    if (fs::exists(dir / m, ec)) return;
+  std::string list;
+  for (const std::string& m : markers) list += (list.empty() ? "" : " or ") + m;
+  throw Error(dir.string() + ": is not a " + what + " (no " + list + "); --force replaces only a " + what +
+              ", so nothing was touched (choose another --out)");
+}
+
+fs::path create_run_dir(const fs::path& out_dir, const std::string& name, const fs::path& explicit_dir, bool force,
+                        const fs::path& experiment_file) {
   std::error_code ec;
   if (!explicit_dir.empty()) {
     if (fs::exists(explicit_dir, ec)) {
@@ -25,6 +58,7 @@ fs::path create_run_dir(const fs::path& out_dir, const std::string& name, const 
         if (!force)
           throw Error(explicit_dir.string() + ": folder exists and is not empty; nothing was overwritten "
                       "(use --force to replace it, or choose another --out)");
+        check_force_replaceable(explicit_dir, {"run.json", "experiment.xml"}, "run folder", experiment_file);
         fs::remove_all(explicit_dir, ec);
         if (ec) throw Error(explicit_dir.string() + ": cannot remove: " + ec.message());
       }

@@ -22,6 +22,7 @@
 #include "expression.h"
 #include "plot.h"
 #include "progress.h"
+#include "run_output.h"
 
 extern char** environ;
 
@@ -234,8 +235,10 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
                   "Use --out for a new folder, or --force to start this one again");
   } else if (fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec)) {
     if (!o.force)
-      throw Error(result.folder.string() + ": exists and is not a sweep folder; nothing was touched (use --out or --force)");
+      throw Error(result.folder.string() + ": exists and is not a sweep folder; nothing was touched (choose another --out)");
   }
+  if (o.force && fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec))
+    check_force_replaceable(result.folder, {"sweep.json", "points"}, "sweep folder", o.experiment_file);
   if (check_only) return plan;
   if (o.force) fs::remove_all(result.folder, ec);
   fs::create_directories(result.folder / "points", ec);
@@ -635,8 +638,8 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     } else if (table_only) {
       throw Error(family.folder.string() + ": no family.json: nothing to tabulate");
     } else if (fs::exists(family.folder, ec) && !fs::is_empty(family.folder, ec)) {
-      throw Error(family.folder.string() + ": exists and is not a family of curves; nothing was touched (use --out or "
-                  "--force)");
+      throw Error(family.folder.string() + ": exists and is not a family of curves; nothing was touched (choose "
+                  "another --out)");
     }
   }
   // and every curve's folder, before any folder is made or any table written
@@ -644,7 +647,10 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     for (const SweepOptions& c : curves) check_tabulated(c.out, c);
   else if (!o.force)
     for (const SweepOptions& c : curves) prepare_sweep(c, registry, "", true);
-  if (o.force && !table_only) fs::remove_all(family.folder, ec);
+  if (o.force && !table_only && fs::exists(family.folder, ec) && !fs::is_empty(family.folder, ec)) {
+    check_force_replaceable(family.folder, {"family.json"}, "family folder", o.experiment_file);
+    fs::remove_all(family.folder, ec);
+  }
   if (!table_only) {
     fs::create_directories(family.folder, ec);
     if (ec) throw Error(family.folder.string() + ": cannot create: " + ec.message());

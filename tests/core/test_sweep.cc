@@ -279,6 +279,30 @@ TEST(Sweep, ASweepJsonThatIsNotAnObjectIsAnotherSweeps) {
   EXPECT_EQ(test::read_text(dir / "a" / "sweep.json"), "[1]\n");
 }
 
+// --force replaces a sweep's (or a family's) folder, not a folder of other
+// files: refused, untouched
+TEST(Sweep, ForceReplacesOnlyASweepsFolder) {
+  TempDir dir("force_what");
+  fs::create_directories(dir / "u");
+  test::write_text(dir / "u" / "mine.txt", "a user's file");
+  const std::string out_u = " --out '" + (dir / "u").string() + "' --force";
+  std::string out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + out_u, &out), 2) << out;
+  EXPECT_NE(out.find("is not a sweep folder (no sweep.json or points); --force replaces only a sweep folder"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1 --by alpha_max=0.5,1" + kRelax + out_u, &out), 2)
+      << out;
+  EXPECT_NE(out.find("is not a family folder (no family.json)"), std::string::npos) << out;
+  EXPECT_EQ(test::read_text(dir / "u" / "mine.txt"), "a user's file");
+  // a sweep's own folder is started again
+  const std::string out_s = " --out '" + (dir / "s").string() + "'";
+  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + out_s, &out), 0) << out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.2" + kRelax + out_s + " --force", &out), 0) << out;
+  EXPECT_TRUE(fs::exists(dir / "s" / "points" / "strain=0.2" / "run.json"));
+  EXPECT_FALSE(fs::exists(dir / "s" / "points" / "strain=0.1"));
+}
+
 TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
   // the sweep reads the experiment at its values, not at the default
   TempDir dir("no_default");

@@ -439,6 +439,47 @@ TEST(XmlErrors, RunFolderNeverSilentlyOverwritten) {
   EXPECT_NE(json["command_line"].get<std::string>().find("--force"), std::string::npos);
 }
 
+// --force replaces a run folder, nothing else: not a folder of other
+// files, not the one holding the experiment file, not the current folder
+TEST(XmlErrors, ForceReplacesOnlyARunFolder) {
+  test::TempDir tmp("forcewhat");
+  const fs::path mine = tmp / "mine";
+  fs::create_directories(mine);
+  test::write_text(mine / "notes.txt", "a user's file");
+  const fs::path file = mine / "tiny.xml";
+  test::write_text(file, kTiny);
+  std::string output;
+  // a folder that holds no run
+  const fs::path other = tmp / "other";
+  fs::create_directories(other);
+  test::write_text(other / "data.csv", "1,2");
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(other) + " --quiet --force", &output), 2)
+      << output;
+  EXPECT_NE(output.find("is not a run folder"), std::string::npos) << output;
+  EXPECT_EQ(test::read_text(other / "data.csv"), "1,2");
+  // the experiment's own folder
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(mine) + " --quiet --force", &output), 2)
+      << output;
+  EXPECT_NE(output.find("holds the experiment file"), std::string::npos) << output;
+  EXPECT_EQ(test::read_text(mine / "notes.txt"), "a user's file");
+  // the current folder, even one that looks like a run folder, and its parent
+  const fs::path here = tmp / "here" / "deeper";
+  fs::create_directories(here);
+  test::write_text(here / "run.json", "{}");
+  for (const char* out : {".", ".."}) {
+    SCOPED_TRACE(out);
+    EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + out + " --quiet --force", &output, here), 2)
+        << output;
+    EXPECT_NE(output.find("is the current folder or holds it"), std::string::npos) << output;
+    EXPECT_TRUE(fs::exists(here / "run.json"));
+  }
+  // a run folder is replaced
+  const fs::path run = tmp / "run";
+  ASSERT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(run) + " --quiet", &output), 0) << output;
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(run) + " --quiet --force", &output), 0)
+      << output;
+}
+
 TEST(XmlErrors, RunawayRunFailsAndKeepsWhatWasWritten) {
   test::TempDir tmp("runaway");
   std::string xml = kTiny;

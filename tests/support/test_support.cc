@@ -69,8 +69,9 @@ Run run_experiment(const fs::path& file, const std::map<std::string, std::string
   return run;
 }
 
-int run_myodem(const std::string& args, std::string* output) {
-  const std::string command = std::string("'") + MYODEM_TEST_EXECUTABLE + "' " + args + " 2>&1";
+int run_myodem(const std::string& args, std::string* output, const fs::path& cwd) {
+  const std::string command = (cwd.empty() ? std::string() : "cd '" + cwd.string() + "' && ") + "'" +
+                              MYODEM_TEST_EXECUTABLE + "' " + args + " 2>&1";
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return -1;
   std::string text;

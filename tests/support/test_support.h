@@ -61,7 +61,8 @@ struct SweepRow {
 std::map<std::string, SweepRow> read_sweep_table(const std::filesystem::path& file, std::size_t key_columns = 1);
 
 // Runs the myodem executable with `args` (shell-quoted by the caller),
-// returns the exit status; output goes to `output` if given.
-int run_myodem(const std::string& args, std::string* output = nullptr);
+// returns the exit status; output goes to `output` if given; from the
+// folder `cwd` if given (else the test's own).
+int run_myodem(const std::string& args, std::string* output = nullptr, const std::filesystem::path& cwd = {});
 
 }  // namespace myodem::test
