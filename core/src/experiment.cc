@@ -438,6 +438,11 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     reader.fail(root_line, "Experiment", "format", "unsupported format '" + root_values["format"].text +
                                                         "' (this myodem reads format 1)");
   experiment->name = root_values["name"].text.empty() ? file.stem().string() : root_values["name"].text;
+  // it names the run folders <out_dir>/<name>-<date>-<time>
+  if (experiment->name.find_first_of("/\\") != std::string::npos || experiment->name == "." ||
+      experiment->name == "..")
+    reader.fail(root_line, "Experiment", "name",
+                "must be a plain name (no '/'): it names the run folders, got '" + experiment->name + "'");
   experiment->out_dir = root_values["out_dir"].text;
   experiment->check_every = static_cast<int>(root_values["check_every"].integer);
   experiment->mass_scaling_time_step = root_values["mass_scaling"].real;
@@ -553,6 +558,18 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       PlotSpec plot{v["file"].text, v["title"].text, v["x_label"].text, v["y_label"].text,
                     {}, v["reference"].text, v["reference_label"].text, line};
       plot.columns = Params("SweepPlot", v).list("columns");
+      // a PNG beside the sweep's own table.csv and sweep.json, which it
+      // must not replace, nor another plot
+      const std::filesystem::path png(plot.file);
+      if (plot.file.find_first_of("/\\") != std::string::npos)
+        reader.fail(line, "SweepPlot", "file", "must be a file name in the sweep folder (no '/'), got '" + plot.file + "'");
+      if (png.extension() != ".png" || png.stem().empty() || png.stem() == ".")
+        reader.fail(line, "SweepPlot", "file", "must name a PNG file (name.png), got '" + plot.file + "'");
+      for (const PlotSpec& other : experiment->plots)
+        if (std::filesystem::path(other.file).stem() == png.stem())
+          reader.fail(line, "SweepPlot", "file",
+                      "'" + png.stem().string() + "' is the plot of line " + std::to_string(other.line) +
+                          " already (each plot writes its own " + png.stem().string() + ".png and .gp)");
       experiment->plots.push_back(plot);
       continue;
     }
@@ -561,6 +578,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       StepSpec step;
       step.label = v["label"].text;
       step.line = line;
+      if (step.label.empty()) reader.fail(line, "Step", "label", "must not be empty: it names the step in run.json and the tables");
       if (!labels.insert(step.label).second) reader.fail(line, "Step", "label", "label '" + step.label + "' is used twice");
       const std::string duration = v["duration"].text;
       step.timed = !duration.empty();
@@ -579,12 +597,17 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         if (!step.auto_time_step) {
           step.time_step = number_of("time_step", ts);
           if (!(step.time_step > 0)) reader.fail(line, "Step", "time_step", "must be > 0 or 'auto', got '" + ts + "'");
+          if (!(step.duration / step.time_step <= 1e12))
+            reader.fail(line, "Step", "time_step",
+                        "'" + ts + "' s gives more than 1e12 time steps in the step's " + format_number(step.duration) +
+                            " s");
         }
         step.safety_factor = v["safety_factor"].given ? number_of("safety_factor", v["safety_factor"].text) : default_safety;
         if (!(step.safety_factor > 0 && step.safety_factor <= 1))
           reader.fail(line, "Step", "safety_factor", "must be in (0, 1]");
         step.damping = v["damping"].given ? number_of("damping", v["damping"].text) : default_damping;
-        if (!(step.damping >= 0)) reader.fail(line, "Step", "damping", "must be >= 0");
+        if (!(step.damping >= 0))
+          reader.fail(line, "Step", "damping", "must be >= 0, got '" + v["damping"].text + "'");
         step.solver = v["solver"].text;
         step.load_levels = static_cast<int>(v["load_levels"].integer);
         if (step.load_levels < 1) reader.fail(line, "Step", "load_levels", "must be >= 1");

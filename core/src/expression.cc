@@ -36,6 +36,10 @@ double run_parser(const std::string& text,
     for (auto& [name, value] : values) parser.DefineVar(name, &value);
     parser.SetExpr(text);
     const double result = parser.Eval();
+    // muparser's comma operator: "0,2" would be 2, silently
+    if (parser.GetNumResults() > 1)
+      throw Error("bad number '" + text + "': a comma separates two values (write decimals with '.', and no "
+                  "thousands separator)");
     if (!std::isfinite(result)) throw Error("bad number '" + text + "': the result is not finite");
     return result;
   } catch (const mu::Parser::exception_type& e) {

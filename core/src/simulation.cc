@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "expression.h"
 #include "integrator.h"
 #include "myodem/version.h"
 #include "state_file.h"
@@ -297,7 +298,12 @@ void Simulation::run_time_step(std::size_t index) {
 
 void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec) {
   State& s = model_.state();
-  const auto nsteps = static_cast<std::uint64_t>(std::ceil(step.duration / lists.dt - 1e-9));
+  const double ratio = step.duration / lists.dt;
+  if (!(ratio <= 1e15))
+    throw RunFailure("step '" + step.label + "': a time step of " + format_number(lists.dt) + " s gives more than 1e15 "
+                     "time steps in its " + format_number(step.duration) + " s");
+  // at least one time step, however short the step
+  const auto nsteps = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::ceil(ratio - 1e-9)));
   const double dt = step.duration / static_cast<double>(nsteps);
   context_.dt = dt;
   rec.time_step = dt;

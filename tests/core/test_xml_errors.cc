@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "expression.h"
 #include "test_support.h"
 
 namespace myodem {
@@ -344,6 +345,89 @@ TEST(XmlErrors, DuplicateStepLabel) {
 </Experiment>
 )",
                      {7, "Step", "label", {"'hold' is used twice"}});
+}
+
+// A decimal comma or a thousands separator is not a number (muparser's
+// comma operator would silently keep the last value: 0,2 -> 2)
+TEST(XmlErrors, ACommaInANumberIsRefused) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37,44e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "BondSpring", "young_modulus", {"'37,44e3'", "a comma separates two values"}});
+  // a function of two arguments keeps its comma
+  EXPECT_DOUBLE_EQ(evaluate_number("max(2, 3)"), 3.0);
+}
+
+// The sweep's plots are PNG files of their own in the sweep folder: not
+// its table.csv or sweep.json, not outside it, not another plot's
+TEST(XmlErrors, SweepPlotFileIsAPngOfItsOwnInTheSweepFolder) {
+  const std::string head = R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="0.01" stretch_duration="0.001"/>
+  <Step label="hold" duration="0.002"/>
+  <SweepTable><Column name="F" unit="N" quantity="hold.reaction" step="hold"/></SweepTable>
+)";
+  const struct {
+    std::string plots;
+    int line;
+    std::string message;
+  } cases[] = {
+      {R"(  <SweepPlot file="table.csv" columns="F"/>)", 10, "must name a PNG file"},
+      {R"(  <SweepPlot file="sweep.json" columns="F"/>)", 10, "must name a PNG file"},
+      {R"(  <SweepPlot file="../../escape.png" columns="F"/>)", 10, "no '/'"},
+      {R"(  <SweepPlot file="/tmp/escape.png" columns="F"/>)", 10, "no '/'"},
+      {R"(  <SweepPlot file=".png" columns="F"/>)", 10, "must name a PNG file"},
+      {"  <SweepPlot file=\"f.png\" columns=\"F\"/>\n  <SweepPlot file=\"f.png\" columns=\"F\"/>", 11,
+       "is the plot of line 10 already"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.plots);
+    expect_input_error(head + c.plots + "\n</Experiment>\n", {c.line, "SweepPlot", "file", {c.message}});
+  }
+}
+
+// The experiment's name names its run folders: a plain name
+TEST(XmlErrors, ExperimentNameIsAPlainName) {
+  expect_input_error(R"(<Experiment format="1" name="../../escape">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {1, "Experiment", "name", {"must be a plain name (no '/')", "'../../escape'"}});
+}
+
+// A time step that would give no usable count of steps, and an empty label
+TEST(XmlErrors, StepTimeStepAndLabelChecked) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="1" time_step="1e-30"/>
+</Experiment>
+)",
+                     {6, "Step", "time_step", {"more than 1e12 time steps"}});
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="" duration="1"/>
+</Experiment>
+)",
+                     {6, "Step", "label", {"must not be empty"}});
 }
 
 TEST(XmlErrors, ExpressionArithmetic) {
