@@ -112,7 +112,13 @@ int main(int argc, char** argv) {
   std::string schema_out;
   schema->add_option("--out,-o", schema_out, "file (default: standard output)");
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // CLI11 prints the message (or the help); a usage error is bad input,
+    // exit 2 as documented, not CLI11's own codes
+    return app.exit(e) == 0 ? kOk : kBadInput;
+  }
 
   PluginRegistry registry;
   try {
@@ -227,5 +233,10 @@ int main(int argc, char** argv) {
   } catch (const Error& e) {
     std::fprintf(stderr, "myodem: %s\n", e.what());
     return kBadInput;
+  } catch (const std::exception& e) {
+    // not one of ours: a bug, or a file of another shape than expected;
+    // reported, not an abort
+    std::fprintf(stderr, "myodem: internal error: %s\n", e.what());
+    return kRunFailed;
   }
 }

@@ -85,15 +85,29 @@ fs::path default_folder(const Experiment& e, const std::string& variable) {
   return e.out_dir / (e.name + "-sweep-" + variable);
 }
 
-std::string point_status(const fs::path& dir) {
+// A point's run.json, when it has the shape myodem writes (an object, its
+// status a string, its steps objects with a string label and an object of
+// final values); null when it is missing, not JSON or of another shape
+// (edited, or another program's): such a point is run again, and is
+// "missing" in the table.
+nlohmann::json read_point_json(const fs::path& dir) {
   std::ifstream in(dir / "run.json");
-  if (!in) return "";
-  try {
-    nlohmann::json j = nlohmann::json::parse(in);
-    return j.value("status", "");
-  } catch (const std::exception&) {
-    return "";
+  if (!in) return nullptr;
+  nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("status") || !j["status"].is_string()) return nullptr;
+  if (j.contains("steps")) {
+    if (!j["steps"].is_array()) return nullptr;
+    for (const auto& st : j["steps"])
+      if (!st.is_object() || (st.contains("label") && !st["label"].is_string()) ||
+          (st.contains("final") && !st["final"].is_object()))
+        return nullptr;
   }
+  return j;
+}
+
+std::string point_status(const fs::path& dir) {
+  const nlohmann::json j = read_point_json(dir);
+  return j.is_object() ? j["status"].get<std::string>() : "";
 }
 
 fs::path state_file_of(const fs::path& point_dir, const std::string& step) {
@@ -457,13 +471,10 @@ CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, Sw
     // no <SweepTable>: every quantity at the end of the last step
     const auto& last = experiment->steps.back();
     const fs::path any = result.folder / "points" / point_name(o.variable, o.values.front());
-    std::ifstream in(any / "run.json");
-    if (in) {
-      auto j = nlohmann::json::parse(in, nullptr, false);
-      if (!j.is_discarded() && j.contains("steps") && !j["steps"].empty())
-        for (auto& [name, value] : j["steps"].back()["final"].items())
-          columns.push_back({name, "", name, last.label, "", 0});
-    }
+    const nlohmann::json j = read_point_json(any);
+    if (j.is_object() && j.contains("steps") && !j["steps"].empty() && j["steps"].back().contains("final"))
+      for (auto& [name, value] : j["steps"].back()["final"].items())
+        columns.push_back({name, "", name, last.label, "", 0});
   }
   const auto params = experiment->numeric_params();
   auto& rows = t.rows;
@@ -471,9 +482,8 @@ CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, Sw
   for (double v : o.values) {
     std::vector<double> row;
     const fs::path dir = result.folder / "points" / point_name(o.variable, v);
-    std::ifstream in(dir / "run.json");
-    nlohmann::json j = in ? nlohmann::json::parse(in, nullptr, false) : nlohmann::json();
-    const std::string status = j.is_object() ? j.value("status", "missing") : "missing";
+    const nlohmann::json j = read_point_json(dir);
+    const std::string status = j.is_object() ? j["status"].get<std::string>() : "missing";
     statuses.push_back(status);
     if (status == "completed") ++result.completed;
     std::map<std::string, double> vars = params;

@@ -30,6 +30,21 @@ std::vector<std::string> lines_of(const std::string& text) {
   return lines;
 }
 
+// A usage error is bad input: exit 2, as documented (not CLI11's own
+// codes); help is exit 0
+TEST(Cli, UsageErrorsExitWithBadInput) {
+  std::string output;
+  for (const char* args : {"", "run", "run x.xml --bogus", "run x.xml --set", "run x.xml --threads 0",
+                           "sweep x.xml --vary strain=0,1 -j abc", "frobnicate"}) {
+    SCOPED_TRACE(args);
+    EXPECT_EQ(test::run_myodem(args, &output), 2) << output;
+    EXPECT_FALSE(output.empty());
+  }
+  EXPECT_EQ(test::run_myodem("--help", &output), 0) << output;
+  EXPECT_EQ(test::run_myodem("run --help", &output), 0) << output;
+  EXPECT_NE(output.find("Usage:"), std::string::npos) << output;
+}
+
 TEST(Cli, PluginsListsEveryBuiltinWithASummary) {
   std::string output;
   ASSERT_EQ(test::run_myodem("plugins", &output), 0) << output;

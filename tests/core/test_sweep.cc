@@ -303,6 +303,28 @@ TEST(Sweep, ForceReplacesOnlyASweepsFolder) {
   EXPECT_FALSE(fs::exists(dir / "s" / "points" / "strain=0.1"));
 }
 
+// A point's run.json of another shape (edited, truncated by hand, another
+// program's) is a missing point: tabulated as such, run again on resume;
+// never an abort
+TEST(Sweep, APointsRunJsonOfAnotherShapeIsMissing) {
+  TempDir dir("odd_point");
+  const std::string args = "sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (dir / "s").string() + "'";
+  std::string out;
+  ASSERT_EQ(run_myodem(args, &out), 0) << out;
+  const fs::path point = dir / "s" / "points" / "strain=0.1" / "run.json";
+  for (const char* odd : {R"({"status": 1})", R"({"status": "completed", "steps": "x"})",
+                          R"({"status": "completed", "steps": [1, 2]})",
+                          R"({"status": "completed", "steps": [{"label": 3, "final": []}]})"}) {
+    SCOPED_TRACE(odd);
+    test::write_text(point, odd);
+    EXPECT_EQ(run_myodem(args + " --table-only", &out), 1) << out;  // one point not completed
+    EXPECT_NE(out.find("completed: 1, failed: 1"), std::string::npos) << out;
+    EXPECT_EQ(read_sweep_table(dir / "s" / "table.csv")["0.1"].status, "missing");
+    ASSERT_EQ(run_myodem(args, &out), 0) << out;  // run again
+    EXPECT_EQ(read_sweep_table(dir / "s" / "table.csv")["0.1"].status, "completed");
+  }
+}
+
 TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
   // the sweep reads the experiment at its values, not at the default
   TempDir dir("no_default");
