@@ -26,6 +26,9 @@ import subprocess
 import sys
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from argtypes import positive_int
+
 RESOLUTIONS = {
     # fibers, element radius (m), contact skin (m), other settings
     "coarse": ("24", "1e-3", "0", ("aponeurosis_layers=1", "finger_length=1")),  # the tests' coarse model
@@ -64,14 +67,14 @@ def main():
     ap.add_argument("--resolution", choices=sorted(RESOLUTIONS), default="medium")
     ap.add_argument("--vary", default="strain=-0.1:0.1:0.01")
     ap.add_argument("--continuation", action="store_true")
-    ap.add_argument("--jobs", default="2")
+    ap.add_argument("--jobs", type=positive_int, default=2)
     ap.add_argument("--out", required=True, help="sweep folder (resumed if it holds this sweep)")
     ap.add_argument("--summary-only", action="store_true", help="only print the summary of --out")
     a = ap.parse_args()
     fibers, radius, skin, other = RESOLUTIONS[a.resolution]
     here = os.path.dirname(os.path.abspath(__file__))
     scenario = os.path.join(here, "..", "xml_scenarios", "pennate_mtc.xml")
-    cmd = [os.path.join(a.build, "bin", "myodem"), "sweep", scenario, "--vary", a.vary, "--out", a.out, "-j", a.jobs]
+    cmd = [os.path.join(a.build, "bin", "myodem"), "sweep", scenario, "--vary", a.vary, "--out", a.out, "-j", str(a.jobs)]
     for s in ("fibers=" + fibers, "element_radius=" + radius, "contact_skin=" + skin, "solver=relax",
               "load_levels=4", "force_tolerance=1e-4", "stretch_duration=0.05", "settle=0", "ramp_duration=0.1") + other:
         cmd += ["--set", s]

@@ -22,6 +22,9 @@ import json
 import os
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from argtypes import positive_int_list
+
 
 def load_curve(folder):
     """(values, times, predecessor) of one curve's sweep folder."""
@@ -89,7 +92,7 @@ def replay(curves, jobs):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("family", help="a finished family folder (with family.json)")
-    ap.add_argument("--jobs", default="2,4,8", help="job counts to replay, comma-separated")
+    ap.add_argument("--jobs", type=positive_int_list, default="2,4,8", help="job counts to replay, comma-separated")
     args = ap.parse_args()
     manifest = os.path.join(args.family, "family.json")
     if not os.path.exists(manifest):
@@ -108,7 +111,7 @@ def main():
     print(f"{args.family}: {len(curves)} curves, {sum(len(v) for v, _, _ in curves)} points, "
           f"{total:.0f} s of point time")
     print("jobs | one curve after the other | curves sharing the jobs | point time / jobs | gain")
-    for jobs in [int(j) for j in args.jobs.split(",")]:
+    for jobs in args.jobs:
         one_by_one = sum(replay([c], jobs) for c in curves)
         shared = replay(curves, jobs)
         print(f"{jobs} | {one_by_one:.0f} s | {shared:.0f} s | {total / jobs:.0f} s | {one_by_one / shared:.2f}x")

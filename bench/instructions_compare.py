@@ -30,6 +30,9 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from lammps_compare import add_lattice_args, find_bench_step, parse_fields, write_lammps_input  # noqa: E402
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from argtypes import positive_int
+
 COLLECTED_RE = re.compile(r"Collected\s*:\s*(\d+)")
 MYODEM_KERNEL_RE = re.compile(r"spring_groups_(avx2|scalar)<")
 LAMMPS_KERNEL_RE = re.compile(r"BondHarmonic::compute\(")
@@ -68,8 +71,8 @@ def callgrind(cmd, out_file, kernel_re, cwd=None):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_lattice_args(ap)
-    ap.add_argument("--low", type=int, default=20, help="steps of the first run (default 20)")
-    ap.add_argument("--high", type=int, default=120, help="steps of the second run (default 120)")
+    ap.add_argument("--low", type=positive_int, default=20, help="steps of the first run (default 20)")
+    ap.add_argument("--high", type=positive_int, default=120, help="steps of the second run (default 120)")
     ap.add_argument("--lmp", default="lmp", help="LAMMPS executable (default lmp); --no-lammps to skip")
     ap.add_argument("--no-lammps", action="store_true", help="count myodem only")
     ap.add_argument("--workdir", default="/tmp/myodem_instructions_compare")

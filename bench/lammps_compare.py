@@ -26,6 +26,9 @@ import statistics
 import subprocess
 import sys
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from argtypes import positive_float, positive_int
+
 LAMMPS_INPUT = """\
 # myodem lattice benchmark: springs only, one core
 units           si
@@ -80,11 +83,11 @@ def parse_fields(line):
 def add_lattice_args(ap):
     """the lattice's options, shared with bench/instructions_compare.py"""
     ap.add_argument("--build", default="build", help="myodem build folder (default: build)")
-    ap.add_argument("--nx", type=int, default=25)
-    ap.add_argument("--ny", type=int, default=20)
-    ap.add_argument("--nz", type=int, default=20)
-    ap.add_argument("--dt", type=float, default=1e-6, help="time step (s)")
-    ap.add_argument("--speed", type=float, default=1e-3,
+    ap.add_argument("--nx", type=positive_int, default=25)
+    ap.add_argument("--ny", type=positive_int, default=20)
+    ap.add_argument("--nz", type=positive_int, default=20)
+    ap.add_argument("--dt", type=positive_float, default=1e-6, help="time step (s)")
+    ap.add_argument("--speed", type=positive_float, default=1e-3,
                     help="initial velocity components uniform in +-speed (m/s, default 1e-3); "
                          "0: every bond stays at its rest length")
     ap.add_argument("--gamma", type=float, default=1e-9, help="LAMMPS fix viscous gamma (N s/m)")
@@ -115,9 +118,9 @@ def main():
     ap.add_argument("--kernel", default="shipped",
                     help="myodem spring kernel: shipped (plugins/BondSpring, default), "
                          "baseline (the same loop without AVX2) or reference (the plain loop)")
-    ap.add_argument("--pairs", type=int, default=5, help="number of A/B pairs (default 5)")
-    ap.add_argument("--myodem-steps", type=int, default=10000)
-    ap.add_argument("--lammps-steps", type=int, default=4000)
+    ap.add_argument("--pairs", type=positive_int, default=5, help="number of A/B pairs (default 5)")
+    ap.add_argument("--myodem-steps", type=positive_int, default=10000)
+    ap.add_argument("--lammps-steps", type=positive_int, default=4000)
     ap.add_argument("--cpu", default="1", help="core for taskset -c (default 1)")
     ap.add_argument("--lmp", default="lmp", help="LAMMPS executable (default lmp)")
     ap.add_argument("--workdir", default="/tmp/myodem_lammps_compare")

@@ -21,6 +21,9 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from argtypes import positive_float, positive_int
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -43,9 +46,9 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--a", required=True, help="build folder A (the reference)")
     p.add_argument("--b", required=True, help="build folder B")
-    p.add_argument("--pairs", type=int, default=10)
+    p.add_argument("--pairs", type=positive_int, default=10)
     p.add_argument("--cpu", type=int, default=1, help="core for taskset")
-    p.add_argument("--ramp", type=float, default=0.3,
+    p.add_argument("--ramp", type=positive_float, default=0.3,
                    help="activation ramp (s): 0.3 gives about 6e6 steps (the paper's 10 s: 3e7)")
     args = p.parse_args()
     for b in (args.a, args.b):

@@ -18,6 +18,9 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "scripts"))
+from argtypes import positive_int
+
 
 def run(build, args, threads, folder):
     """Seconds of the time loop: the per-step phases of --profile (every step
@@ -38,12 +41,12 @@ def run(build, args, threads, folder):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--build", default="build")
-    ap.add_argument("--nx", type=int, default=40)
-    ap.add_argument("--ny", type=int, default=40)
-    ap.add_argument("--nz", type=int, default=25)
-    ap.add_argument("--steps", type=int, default=1000)
-    ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--pairs", type=int, default=5)
+    ap.add_argument("--nx", type=positive_int, default=40)
+    ap.add_argument("--ny", type=positive_int, default=40)
+    ap.add_argument("--nz", type=positive_int, default=25)
+    ap.add_argument("--steps", type=positive_int, default=1000)
+    ap.add_argument("--threads", type=positive_int, default=2)
+    ap.add_argument("--pairs", type=positive_int, default=5)
     ap.add_argument("--renumber", choices=["none", "morton"], default="none",
                     help="element order of the lattice (BuildLattice renumber=)")
     args = ap.parse_args()

@@ -57,6 +57,8 @@ import subprocess
 import sys
 import xml.etree.ElementTree
 
+from argtypes import positive_int
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FMAX = 0.3  # N per fiber
 
@@ -127,7 +129,7 @@ def main():
     ap.add_argument("--construction", choices=["default", "oblique", "upright"], default="default",
                     help="how the angled equivalent MTCs are built: each scenario's default (parallelepiped "
                          "oblique, cylinder upright) or both one way (BuildEquivalentMTC README)")
-    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--jobs", type=positive_int, default=os.cpu_count() or 1, help="runs at a time (>= 1)")
     ap.add_argument("--force", action="store_true", help="replace --out if it exists")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="an extra parameter for every run, after the protocol's (repeatable), "
@@ -158,9 +160,19 @@ def main():
     myodem = os.path.join(args.build, "bin", "myodem")
     if not os.path.exists(myodem):
         sys.exit(f"{myodem}: not built (run scripts/build.sh)")
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        sys.exit(f"{args.out}: exists and is not a folder; nothing was run")
     if os.path.exists(args.out) and os.listdir(args.out):
         if not args.force:
             sys.exit(f"{args.out}: exists and is not empty; nothing was overwritten (use --force or --out)")
+        # --force replaces this script's folder only (its runs/ or table),
+        # never the current folder or one holding it
+        out = os.path.realpath(args.out)
+        if os.path.commonpath([out, os.getcwd()]) == out:
+            sys.exit(f"{args.out}: is the current folder or holds it; --force does not empty it (nothing was touched)")
+        if not any(os.path.exists(os.path.join(out, f)) for f in ("runs", "table.csv")):
+            sys.exit(f"{args.out}: holds no table of this script (no runs/ or table.csv); --force replaces only "
+                     "such a folder, so nothing was touched (choose another --out)")
         shutil.rmtree(args.out)
     os.makedirs(os.path.join(args.out, "runs"))
 
