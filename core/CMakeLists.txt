@@ -18,6 +18,7 @@ add_library(myodem_sdk SHARED
   src/plot.cc
   src/state_file.cc
   src/sweep.cc
+  src/interrupt.cc
 )
 set_target_properties(myodem_sdk PROPERTIES
   OUTPUT_NAME myodem EXPORT_NAME sdk

@@ -10,6 +10,7 @@
 
 #include "experiment.h"
 #include "expression.h"
+#include "interrupt.h"
 #include "myodem/version.h"
 #include "registry.h"
 #include "run_output.h"
@@ -120,6 +121,7 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? kOk : kBadInput;
   }
 
+  install_stop_handlers();
   PluginRegistry registry;
   try {
     registry.load_default();
@@ -189,9 +191,16 @@ int main(int argc, char** argv) {
       } else {
         r = sweep_table_only ? tabulate_sweep(o, registry) : run_sweep(o, registry);
       }
-      std::printf("points: %d, completed: %d, failed: %d\n", r.points, r.completed, r.points - r.completed);
+      const int sig = stop_signal();
+      std::printf("points: %d, completed: %d, %s: %d\n", r.points, r.completed,
+                  sig ? "interrupted, failed or not run" : "failed", r.points - r.completed);
       std::printf("table: %s\n", r.table.string().c_str());
       for (const auto& p : r.plots) std::printf("plot:  %s\n", p.string().c_str());
+      if (sig) {
+        std::fprintf(stderr, "myodem: sweep interrupted by %s: the points not completed run again when the same "
+                     "command is given again\n", signal_description(sig));
+        return 128 + sig;
+      }
       return r.completed == r.points ? kOk : kRunFailed;
     }
     // run
@@ -223,6 +232,11 @@ int main(int argc, char** argv) {
     Simulation simulation(*experiment, options);
     const RunRecord& record = simulation.run();
     if (run_profile) std::fputs(simulation.profile_table().c_str(), stdout);
+    if (record.status == "interrupted") {
+      std::fprintf(stderr, "myodem: %s\nwhat was written so far is kept in %s (see run.json)\n", record.message.c_str(),
+                   dir.string().c_str());
+      return 128 + record.signal;
+    }
     if (record.status != "completed") {
       std::fprintf(stderr, "myodem: run failed: %s\nwhat was written so far is kept in %s (see run.json)\n",
                    record.message.c_str(), dir.string().c_str());

@@ -107,6 +107,12 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
                     {"time", number(record.failed_at_time)},
                     {"element", record.failed_element},
                     {"note", "everything written before the failure is kept in this folder"}};
+  } else if (record.status == "interrupted") {
+    j["interruption"] = {{"signal", record.signal},
+                         {"step", record.failed_step},
+                         {"time_step", record.failed_at_step},
+                         {"time", number(record.failed_at_time)},
+                         {"note", "everything written before the signal is kept in this folder"}};
   }
   auto& params = j["parameters"];
   params = nlohmann::ordered_json::object();

@@ -10,6 +10,7 @@
 
 #include "expression.h"
 #include "integrator.h"
+#include "interrupt.h"
 #include "myodem/version.h"
 #include "state_file.h"
 #include "static_solver.h"
@@ -564,6 +565,7 @@ void Simulation::StepTimer::call(const std::vector<Plugin*>& list, const std::ve
 }
 
 void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
+  stop_if_signalled();  // every time step and relaxation or Newton iteration
   timer.call(lists.begin, lists.begin_rows, context_, &Plugin::begin_step);
   timer.lap(HostPhase::kBeginStep);
   clear_forces(model_.state(), context_.threads);
@@ -834,8 +836,13 @@ const RunRecord& Simulation::run() {
     }
     record_.status = "completed";
   } catch (const Error& e) {
-    record_.status = "failed";
+    const auto* interrupted = dynamic_cast<const Interrupted*>(&e);
+    record_.status = interrupted ? "interrupted" : "failed";
+    record_.signal = interrupted ? interrupted->signal() : 0;
     record_.message = e.what();
+    if (interrupted && current < experiment_.steps.size())
+      record_.message += " in step '" + experiment_.steps[current].label + "' at t = " + format_number(context_.time) +
+                         " s (time step " + std::to_string(context_.step) + ")";
     if (current < experiment_.steps.size()) record_.failed_step = experiment_.steps[current].label;
     record_.failed_at_step = context_.step;
     record_.failed_at_time = context_.time;

@@ -55,9 +55,10 @@ struct StepRecord {
 };
 
 struct RunRecord {
-  std::string status = "running";  // running | completed | failed
+  std::string status = "running";  // running | completed | failed | interrupted
   std::string message;
-  // where a failed run stopped
+  int signal = 0;  // the signal that interrupted the run (SIGINT, SIGTERM)
+  // where a failed or interrupted run stopped
   std::string failed_step;
   std::uint64_t failed_at_step = 0;
   double failed_at_time = 0;

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -20,6 +21,7 @@
 
 #include "experiment.h"
 #include "expression.h"
+#include "interrupt.h"
 #include "plot.h"
 #include "progress.h"
 #include "run_output.h"
@@ -358,6 +360,22 @@ void run_points(std::vector<SweepPlan>& plans, int jobs, bool terminal) {
     return Ready::kNever;
   };
   while (!waiting.empty() || !running.empty()) {
+    if (const int sig = stop_signal()) {
+      // SIGINT / SIGTERM: passed on to the points still running (each ends
+      // with run.json "interrupted"), waited for; nothing else starts, and
+      // the finished points are tabulated as usual
+      for (const Child& c : running) kill(c.pid, sig);
+      for (const Child& c : running) {
+        int status = 0;
+        while (waitpid(c.pid, &status, 0) < 0 && errno == EINTR) {
+        }
+      }
+      std::printf("\ninterrupted by %s: %zu running point(s) stopped, %zu not started\n", signal_description(sig),
+                  running.size(), waiting.size());
+      running.clear();
+      waiting.clear();
+      break;
+    }
     // start what can start, in order
     for (auto it = waiting.begin(); it != waiting.end() && static_cast<int>(running.size()) < jobs;) {
       const Task t = *it;
@@ -394,6 +412,7 @@ void run_points(std::vector<SweepPlan>& plans, int jobs, bool terminal) {
     // point still runs its later steps); else block until a point ends
     int status = 0;
     const pid_t pid = waitpid(-1, &status, waiting.empty() ? 0 : WNOHANG);
+    if (pid < 0 && errno == EINTR) continue;  // a signal: seen at the top
     if (pid < 0) break;
     if (pid == 0) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -7,6 +7,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdlib>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -43,6 +49,40 @@ TEST(Cli, UsageErrorsExitWithBadInput) {
   EXPECT_EQ(test::run_myodem("--help", &output), 0) << output;
   EXPECT_EQ(test::run_myodem("run --help", &output), 0) << output;
   EXPECT_NE(output.find("Usage:"), std::string::npos) << output;
+}
+
+// Ctrl-C (SIGINT) during a run: it ends at its next force evaluation, with
+// run.json "interrupted" (step, time, signal) and what was written kept;
+// exit 128 + 2
+TEST(Cli, AnInterruptedRunSaysSoInItsRunJson) {
+  test::TempDir tmp("sigint");
+  const std::string scenario = test::scenario("single_fiber_isometric.xml").string();
+  const std::string out = (tmp / "r").string(), log = (tmp / "log").string();
+  // a run of several seconds, started as a terminal starts its foreground
+  // job (SIGINT not ignored), told Ctrl-C after a second
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 1);
+    dup2(fd, 2);
+    execl(MYODEM_TEST_EXECUTABLE, "myodem", "run", scenario.c_str(), "--set", "ramp_duration=30", "--quiet", "--out",
+          out.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  sleep(1);
+  kill(pid, SIGINT);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << test::read_text(log);
+  EXPECT_EQ(WEXITSTATUS(status), 128 + 2) << test::read_text(log);
+  const auto json = nlohmann::json::parse(test::read_text(tmp / "r" / "run.json"));
+  EXPECT_EQ(json["status"], "interrupted");
+  EXPECT_EQ(json["interruption"]["signal"], 2);
+  EXPECT_NE(json["message"].get<std::string>().find("interrupted by SIGINT (Ctrl-C) in step '"), std::string::npos)
+      << json["message"];
+  EXPECT_TRUE(fs::exists(tmp / "r" / "force.csv"));
+  EXPECT_NE(test::read_text(log).find("what was written so far is kept in"), std::string::npos);
 }
 
 TEST(Cli, PluginsListsEveryBuiltinWithASummary) {

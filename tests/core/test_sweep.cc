@@ -6,7 +6,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <sys/wait.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -323,6 +326,36 @@ TEST(Sweep, APointsRunJsonOfAnotherShapeIsMissing) {
     ASSERT_EQ(run_myodem(args, &out), 0) << out;  // run again
     EXPECT_EQ(read_sweep_table(dir / "s" / "table.csv")["0.1"].status, "completed");
   }
+}
+
+// SIGTERM (a cluster's time limit) to the sweep alone: passed on to its
+// running points, which end "interrupted" in their run.json; nothing else
+// starts; the table is written; exit 128 + 15. (The same command resumes
+// them: a point not completed is run again, RunsEveryPointTabulatesAndResumes.)
+TEST(Sweep, ASignalStopsThePointsAndKeepsTheTable) {
+  TempDir dir("signal");
+  // points of several seconds each (the single fiber's dynamic protocol)
+  const std::string args = "sweep " + kFiber + " --vary strain=0:0.3:0.1 --set ramp_duration=30 -j 2 --out '" +
+                           (dir / "s").string() + "'";
+  const std::string script = "'" + std::string(MYODEM_TEST_EXECUTABLE) + "' " + args +
+                             " > '" + (dir / "log").string() + "' 2>&1 & p=$!; sleep 2; kill -TERM $p; wait $p";
+  test::write_text(dir / "signal.sh", script + "\n");
+  const int status = std::system(("sh '" + (dir / "signal.sh").string() + "'").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 128 + 15) << test::read_text(dir / "log");
+  const std::string log = test::read_text(dir / "log");
+  EXPECT_NE(log.find("interrupted by SIGTERM"), std::string::npos) << log;
+  auto rows = read_sweep_table(dir / "s" / "table.csv");
+  ASSERT_EQ(rows.size(), 4u) << log;
+  int interrupted = 0;
+  for (const auto& [strain, row] : rows) {
+    EXPECT_NE(row.status, "completed") << strain;
+    if (row.status == "interrupted") {
+      ++interrupted;
+      EXPECT_EQ(run_json(dir / "s" / "points" / ("strain=" + strain))["interruption"]["signal"], 15);
+    }
+  }
+  EXPECT_EQ(interrupted, 2) << log;  // the two running points, told by the sweep
 }
 
 TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
