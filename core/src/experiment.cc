@@ -696,9 +696,24 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                     (list.empty() ? "; none is defined before this element" : "; defined before this element: " + list));
   }
 
-  // 5. the sweep table: step labels and quantity names must exist
+  // 5. the sweep table: step labels and quantity names must exist, each
+  // column name once, expressions of the parameters and the columns before
   std::vector<std::string> column_names;
+  std::vector<std::string> param_names;
+  for (const auto& p : experiment->params) param_names.push_back(p.name);
   for (const auto& col : experiment->table) {
+    if (std::find(column_names.begin(), column_names.end(), col.name) != column_names.end())
+      reader.fail(col.line, "Column", "name", "column '" + col.name + "' is in the table twice");
+    if (!col.expression.empty()) {
+      std::vector<std::string> names = param_names;
+      names.insert(names.end(), column_names.begin(), column_names.end());
+      try {
+        check_expression(col.expression, names);
+      } catch (const Error& e) {
+        reader.fail(col.line, "Column", "expression",
+                    std::string(e.what()) + " (its variables: the parameters and the columns before it)");
+      }
+    }
     if (!col.quantity.empty()) {
       if (!labels.count(col.step)) {
         std::vector<std::string> l(labels.begin(), labels.end());
@@ -712,10 +727,18 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     }
     column_names.push_back(col.name);
   }
-  for (const auto& plot : experiment->plots)
+  for (const auto& plot : experiment->plots) {
     for (const auto& c : plot.columns)
       if (std::find(column_names.begin(), column_names.end(), c) == column_names.end())
         reader.fail(plot.line, "SweepPlot", "columns", "unknown column '" + c + "'" + did_you_mean(c, column_names));
+    if (!plot.reference.empty()) {
+      try {
+        check_expression(plot.reference, param_names);
+      } catch (const Error& e) {
+        reader.fail(plot.line, "SweepPlot", "reference", std::string(e.what()) + " (its variables: the parameters)");
+      }
+    }
+  }
 
   // 6. which step each plugin finishes in
   for (std::size_t i = 0; i < experiment->instances.size(); ++i) {

@@ -3,6 +3,7 @@
 
 #include <muParser.h>
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -26,7 +27,7 @@ bool parse_plain_number(const std::string& text, double& value) {
 }
 
 double run_parser(const std::string& text,
-                  const std::map<std::string, double>* variables) {
+                  const std::map<std::string, double>* variables, bool finite_only = true) {
   mu::Parser parser;
   // copies so muparser can keep pointers to them
   std::map<std::string, double> values;
@@ -40,7 +41,7 @@ double run_parser(const std::string& text,
     if (parser.GetNumResults() > 1)
       throw Error("bad number '" + text + "': a comma separates two values (write decimals with '.', and no "
                   "thousands separator)");
-    if (!std::isfinite(result)) throw Error("bad number '" + text + "': the result is not finite");
+    if (finite_only && !std::isfinite(result)) throw Error("bad number '" + text + "': the result is not finite");
     return result;
   } catch (const mu::Parser::exception_type& e) {
     throw Error("bad number '" + text + "': " + e.GetMsg());
@@ -57,8 +58,20 @@ double evaluate_number(const std::string& text) {
 }
 
 double evaluate_expression(const std::string& text,
-                           const std::map<std::string, double>& variables) {
-  return run_parser(text, &variables);
+                           const std::map<std::string, double>& variables, bool finite_only) {
+  return run_parser(text, &variables, finite_only);
+}
+
+void check_expression(const std::string& text, const std::vector<std::string>& names) {
+  std::map<std::string, double> values;
+  for (const std::string& n : names) {
+    // only names muparser can take as variables (a parameter "f max"
+    // cannot be written in an expression anyway)
+    bool usable = !n.empty() && !std::isdigit(static_cast<unsigned char>(n[0]));
+    for (char c : n) usable = usable && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.');
+    if (usable) values[n] = 1.0;
+  }
+  run_parser(text, &values, false);
 }
 
 std::string format_number(double value) {

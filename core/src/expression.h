@@ -3,6 +3,7 @@
 
 #include <map>
 #include <string>
+#include <vector>
 
 namespace myodem {
 
@@ -11,8 +12,15 @@ namespace myodem {
 double evaluate_number(const std::string& text);
 
 // An expression of named variables (sweep table columns, plot references).
+// `finite_only` false: an infinite or NaN result is returned, not an Error
+// (a table cell such as F_active / F_passive at 0 strain).
 double evaluate_expression(const std::string& text,
-                           const std::map<std::string, double>& variables);
+                           const std::map<std::string, double>& variables, bool finite_only = true);
+
+// Throws Error("bad number 'text': why") unless `text` is an expression of
+// the variables `names` (muparser's syntax, no unknown name, one value),
+// whatever their values: the check made before anything runs.
+void check_expression(const std::string& text, const std::vector<std::string>& names);
 
 // The text of a double that reads back to the same value (%.17g trimmed).
 std::string format_number(double value);

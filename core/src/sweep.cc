@@ -54,9 +54,14 @@ void parse_vary(const std::string& text, std::string& variable, std::vector<doub
     if (to < from) throw Error(option + " " + text + ": 'to' must be >= 'from'");
     const auto count = static_cast<long>(std::floor((to - from) / step + 1e-9)) + 1;
     if (count > 100000) throw Error(option + " " + text + ": more than 100000 points");
+    // rounded to 12 decimals (0.1 is written 0.1, not 0.10000000000000001),
+    // or to 1e-9 of the step for steps below 1e-3 (a range of 1e-12 steps
+    // keeps its values), as far as a power of ten is exact (1e22)
+    const int decimals = std::min(22, std::max(12, static_cast<int>(std::ceil(-std::log10(step))) + 9));
+    const double scale = std::pow(10.0, decimals);
     for (long k = 0; k < count; ++k) {
-      // 12 decimals: 0.1 is written 0.1, not 0.10000000000000001
-      double v = std::round((from + k * step) * 1e12) / 1e12;
+      double v = from + k * step;
+      if (std::abs(v * scale) < 9e15) v = std::round(v * scale) / scale;  // (else no decimals to round)
       if (v == 0.0) v = 0.0;  // no -0
       values.push_back(v);
     }
@@ -518,7 +523,8 @@ CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, Sw
       } else if (status == "completed") {
         // (a failed point's row is nan: its quantities are not there)
         try {
-          value = evaluate_expression(col.expression, vars);
+          value = evaluate_expression(col.expression, vars, false);  // inf or NaN: a nan cell
+          if (!std::isfinite(value)) value = NAN;
         } catch (const Error& e) {
           throw Error(o.experiment_file.string() + ":" + std::to_string(col.line) + ": <Column>: attribute 'expression': " + e.what());
         }
@@ -582,7 +588,8 @@ SweepResult write_table_and_plots(const SweepOptions& o, const CollectedTable& t
         vars[o.variable] = x;
         try {
           ref.x.push_back(x);
-          ref.y.push_back(evaluate_expression(plot.reference, vars));
+          const double y = evaluate_expression(plot.reference, vars, false);
+          ref.y.push_back(std::isfinite(y) ? y : NAN);
         } catch (const Error& e) {
           throw Error(o.experiment_file.string() + ":" + std::to_string(plot.line) + ": <SweepPlot>: attribute 'reference': " + e.what());
         }

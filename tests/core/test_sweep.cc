@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "expression.h"
+#include "sweep.h"
 #include "test_support.h"
 
 namespace myodem {
@@ -356,6 +358,58 @@ TEST(Sweep, ASignalStopsThePointsAndKeepsTheTable) {
     }
   }
   EXPECT_EQ(interrupted, 2) << log;  // the two running points, told by the sweep
+}
+
+// from:to:step gives the values asked for: 12 decimals for the usual
+// steps (the point folders' names), finer for tiny steps, nothing lost to
+// overflow for huge values
+TEST(Sweep, ARangeGivesTheValuesAskedFor) {
+  std::string name;
+  std::vector<double> v;
+  parse_vary("strain=-0.7:0.7:0.01", name, v);
+  ASSERT_EQ(v.size(), 141u);
+  EXPECT_EQ(name, "strain");
+  EXPECT_EQ(v[70], 0.0);
+  EXPECT_FALSE(std::signbit(v[70]));
+  EXPECT_EQ(format_number(v[80]), "0.1");
+  EXPECT_EQ(format_number(v[0]), "-0.7");
+  v.clear();
+  parse_vary("force_tolerance=5e-13:2.5e-12:1e-12", name, v);
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_EQ(format_number(v[0]), "5e-13");
+  EXPECT_EQ(format_number(v[1]), "1.5e-12");
+  EXPECT_EQ(format_number(v[2]), "2.5e-12");
+  v.clear();
+  parse_vary("x=1e-14:3e-14:1e-14", name, v);
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_EQ(format_number(v[2]), "3e-14");
+  v.clear();
+  parse_vary("x=1e308:1.7e308:1e307", name, v);
+  ASSERT_EQ(v.size(), 8u);
+  for (double x : v) EXPECT_TRUE(std::isfinite(x));
+}
+
+// A column whose value is not finite at one point (F_active / F_passive at
+// 0 strain) is a nan cell of that row; the table and the plots are written
+TEST(Sweep, ANonFiniteCellIsNanNotTheEndOfTheTable) {
+  TempDir dir("nan_cell");
+  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
+  const std::string key = "  </SweepTable>";
+  const auto at = xml.find(key);
+  ASSERT_NE(at, std::string::npos);
+  xml.insert(at, "    <Column name=\"ratio\" unit=\"1\" expression=\"F_active/F_passive\"/>\n");
+  const fs::path file = dir / "fiber.xml";
+  test::write_text(file, xml);
+  std::string out;
+  ASSERT_EQ(run_myodem("sweep '" + file.string() + "' --vary strain=0,0.1" + kRelax + " --out '" + (dir / "s").string() +
+                           "'",
+                       &out),
+            0)
+      << out;
+  auto rows = read_sweep_table(dir / "s" / "table.csv");
+  EXPECT_TRUE(std::isnan(rows["0"].value["ratio"]));
+  EXPECT_GT(rows["0.1"].value["ratio"], 1.0);  // F_active ~0.29 N against F_passive ~1 mN
+  EXPECT_TRUE(fs::exists(dir / "s" / "force_length.png"));
 }
 
 TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {

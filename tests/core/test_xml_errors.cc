@@ -430,6 +430,45 @@ TEST(XmlErrors, StepTimeStepAndLabelChecked) {
                      {6, "Step", "label", {"must not be empty"}});
 }
 
+// The sweep table's expressions are checked before anything runs: a typo,
+// a column that refers to itself (or to a later one), a bad reference
+// curve; a column name given twice
+TEST(XmlErrors, SweepTableExpressionsCheckedBeforeAnyRun) {
+  const std::string head = R"(<Experiment format="1">
+  <Param name="strain" value="0.01"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="${strain}" stretch_duration="0.001"/>
+  <Step label="hold" duration="0.002"/>
+  <SweepTable>
+    <Column name="F" unit="N" quantity="hold.reaction" step="hold"/>
+)";
+  const struct {
+    std::string rest;
+    int line;
+    std::string element, attribute, message;
+  } cases[] = {
+      {R"(    <Column name="G" expression="F - Fx"/>
+  </SweepTable>)", 12, "Column", "expression", "Unexpected token"},
+      {R"(    <Column name="G" expression="G*2"/>
+  </SweepTable>)", 12, "Column", "expression", "the columns before it"},
+      {R"(    <Column name="G" expression="H*2"/>
+    <Column name="H" expression="F*2"/>
+  </SweepTable>)", 12, "Column", "expression", "Unexpected token"},
+      {R"(    <Column name="F" expression="2"/>
+  </SweepTable>)", 12, "Column", "name", "is in the table twice"},
+      {R"(  </SweepTable>
+  <SweepPlot file="f.png" columns="F" reference="bad(strain"/>)", 13, "SweepPlot", "reference", "bad number"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.rest);
+    expect_input_error(head + c.rest + "\n</Experiment>\n", {c.line, c.element, c.attribute, {c.message}});
+  }
+}
+
 TEST(XmlErrors, ExpressionArithmetic) {
   test::TempDir tmp("xmlok");
   const fs::path file = tmp / "experiment.xml";
