@@ -696,6 +696,38 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                     (list.empty() ? "; none is defined before this element" : "; defined before this element: " + list));
   }
 
+  // 4b. what would clash only once the run has started (and its folder is
+  // made): a quantity published twice, two outputs into one file, an output
+  // into myodem's own files
+  {
+    std::map<std::string, const Declared*> publisher;
+    for (const Declared& d : declared) {
+      if (d.kind != "quantity") continue;
+      const auto [at, fresh] = publisher.emplace(d.name, &d);
+      if (!fresh)
+        reader.fail(d.line, d.element, "",
+                    "publishes quantity '" + d.name + "', which <" + at->second->element + "> at line " +
+                        std::to_string(at->second->line) + " publishes already (two instances of one plugin on the "
+                        "same thing?)");
+    }
+    std::map<std::string, const PluginInstance*> writer;
+    for (const auto& instance : experiment->instances)
+      for (const auto& spec : instance->descriptor->params) {
+        if (spec.type != ParamType::Path) continue;
+        const std::string text = instance->params.text(spec.name);
+        const std::string path = std::filesystem::path(text).lexically_normal().string();
+        if (path == "run.json" || path == "experiment.xml" ||
+            (path.rfind("state-", 0) == 0 && std::filesystem::path(path).extension() == ".bin"))
+          reader.fail(instance->line, instance->name(), spec.name,
+                      "'" + text + "' is myodem's own file in the run folder; choose another name");
+        const auto [at, fresh] = writer.emplace(path, instance.get());
+        if (!fresh)
+          reader.fail(instance->line, instance->name(), spec.name,
+                      "'" + text + "' is written by <" + at->second->name() + "> at line " +
+                          std::to_string(at->second->line) + " already; give each output its own name");
+      }
+  }
+
   // 5. the sweep table: step labels and quantity names must exist, each
   // column name once, expressions of the parameters and the columns before
   std::vector<std::string> column_names;

@@ -99,6 +99,23 @@ void read_header(std::istream& in, const fs::path& file) {
 void check_state_file_header(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   read_header(in, file);
+  // and its size: the header's element count, two strings, six arrays
+  std::uint64_t n = 0, fingerprint = 0;
+  in.read(reinterpret_cast<char*>(&n), sizeof n);
+  in.read(reinterpret_cast<char*>(&fingerprint), sizeof fingerprint);
+  for (int k = 0; k < 2 && in; ++k) {
+    std::uint32_t len = 0;
+    in.read(reinterpret_cast<char*>(&len), sizeof len);
+    if (len > (1u << 20)) throw Error(file.string() + ": truncated or damaged state file");
+    in.seekg(len, std::ios::cur);
+  }
+  if (!in) throw Error(file.string() + ": truncated state file");
+  const auto arrays = static_cast<std::uintmax_t>(in.tellg());
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(file, ec);
+  if (ec || n > (std::uintmax_t(1) << 40) || size != arrays + 6 * n * sizeof(double))
+    throw Error(file.string() + ": truncated or damaged state file (" + std::to_string(size) + " bytes, its header says " +
+                std::to_string(n) + " elements: " + std::to_string(arrays + 6 * n * sizeof(double)) + ")");
 }
 
 std::string read_state_file(const fs::path& file, Model& model) {

@@ -28,8 +28,9 @@ std::uint64_t model_fingerprint(const Model& model);
 void write_state_file(const std::filesystem::path& file, const Model& model, const std::string& label,
                       const std::string& note);
 
-// Checks that `file` opens and starts as a state file of this format
-// (before a run folder is made); the model is checked when it is read.
+// Checks that `file` opens, starts as a state file of this format and has
+// the size its header gives (before a run folder is made); the model is
+// checked when it is read.
 void check_state_file_header(const std::filesystem::path& file);
 
 // Reads a state into the model: positions and velocities; forces cleared.

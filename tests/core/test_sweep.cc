@@ -539,6 +539,16 @@ TEST(StateFile, AStateOnlyContinuesItsOwnModel) {
                        &out),
             2);
   EXPECT_NE(out.find("not a myodem state file"), std::string::npos) << out;
+  // a state file cut short (a full disk, a copy interrupted)
+  {
+    const std::string whole = test::read_text(state);
+    test::write_text(dir / "cut.bin", whole.substr(0, whole.size() - 8));
+  }
+  EXPECT_EQ(run_myodem("run " + kFiber + " --initial-state '" + (dir / "cut.bin").string() + "' --out '" +
+                           (dir / "d").string() + "'",
+                       &out),
+            2);
+  EXPECT_NE(out.find("truncated or damaged state file"), std::string::npos) << out;
   EXPECT_EQ(run_myodem("run " + kFiber + " --save-state strech --out '" + (dir / "e").string() + "'", &out), 2);
   EXPECT_NE(out.find("has no step 'strech' (did you mean 'stretch'?)"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir / "d"));

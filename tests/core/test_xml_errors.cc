@@ -469,6 +469,29 @@ TEST(XmlErrors, SweepTableExpressionsCheckedBeforeAnyRun) {
   }
 }
 
+// Clashes that would only show once the run had started (its folder made):
+// two sensors into one file, a sensor into run.json, a quantity published
+// twice
+TEST(XmlErrors, OutputClashesCheckedBeforeAnyRun) {
+  const std::string head = R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+)";
+  const std::string tail = R"(
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+  expect_input_error(head + R"(  <ForceSensor file="f.csv" quantities="time"/>
+  <ForceSensor file="f.csv" quantities="time"/>)" + tail,
+                     {7, "ForceSensor", "file", {"'f.csv' is written by <ForceSensor> at line 6 already"}});
+  expect_input_error(head + R"(  <ForceSensor file="run.json" quantities="time"/>)" + tail,
+                     {6, "ForceSensor", "file", {"is myodem's own file in the run folder"}});
+  expect_input_error(head + R"(  <BondSpring family="fiber" young_modulus="37.44e3"/>)" + tail,
+                     {6, "BondSpring", "", {"publishes quantity 'fiber.", "<BondSpring> at line 5 publishes already"}});
+}
+
 TEST(XmlErrors, ExpressionArithmetic) {
   test::TempDir tmp("xmlok");
   const fs::path file = tmp / "experiment.xml";
