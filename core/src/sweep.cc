@@ -260,6 +260,23 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   }
   if (o.force && fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec))
     check_force_replaceable(result.folder, {"sweep.json", "points"}, "sweep folder", o.experiment_file);
+  // a finished point is kept only if it is the point this file gives now
+  // (an edited experiment would otherwise mix two experiments in a table)
+  if (!o.force)
+    for (double v : o.values) {
+      const fs::path dir = result.folder / "points" / point_name(o.variable, v);
+      if (point_status(dir) != "completed") continue;
+      auto overrides = o.overrides;
+      overrides[o.variable] = format_number(v);
+      std::ifstream in(dir / "experiment.xml");
+      std::stringstream was;
+      was << in.rdbuf();
+      if (was.str() != load_experiment(o.experiment_file, overrides, registry)->document_as_run)
+        throw Error(dir.string() + " was run from another version of " + o.experiment_file.string() +
+                    " (its experiment.xml differs from what the file gives now); nothing was touched. "
+                    "--table-only rebuilds the table and plots from the points as they are; --force runs every "
+                    "point again; or use --out for a new folder");
+    }
   if (check_only) return plan;
   if (o.force) fs::remove_all(result.folder, ec);
   fs::create_directories(result.folder / "points", ec);

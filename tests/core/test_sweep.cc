@@ -412,6 +412,34 @@ TEST(Sweep, ANonFiniteCellIsNanNotTheEndOfTheTable) {
   EXPECT_TRUE(fs::exists(dir / "s" / "force_length.png"));
 }
 
+// Resuming after the experiment file was edited: a finished point run from
+// the old file is not mixed with new ones; refused, untouched; --table-only
+// still tabulates the points as they are
+TEST(Sweep, AnEditedExperimentDoesNotResumeItsOldPoints) {
+  TempDir dir("edited");
+  const fs::path file = dir / "fiber.xml";
+  const std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
+  test::write_text(file, xml);
+  const std::string args = "sweep '" + file.string() + "' --vary strain=0,0.1" + kRelax + " --out '" + (dir / "s").string() + "'";
+  std::string out;
+  ASSERT_EQ(run_myodem(args, &out), 0) << out;
+  ASSERT_EQ(run_myodem(args, &out), 0) << out;  // unchanged: resumed, nothing run
+  EXPECT_NE(out.find("2 points (2 already done)"), std::string::npos) << out;
+  fs::remove_all(dir / "s" / "points" / "strain=0.1");  // as if interrupted
+  const std::string key = "<Param name=\"fmax\" value=\"0.3\"";
+  const auto at = xml.find(key);
+  ASSERT_NE(at, std::string::npos);
+  std::string edited = xml;
+  edited.replace(at, key.size(), "<Param name=\"fmax\" value=\"0.6\"");
+  test::write_text(file, edited);
+  const std::string before = test::read_text(dir / "s" / "table.csv");
+  EXPECT_EQ(run_myodem(args, &out), 2) << out;
+  EXPECT_NE(out.find("was run from another version of"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "s" / "points" / "strain=0.1"));
+  EXPECT_EQ(test::read_text(dir / "s" / "table.csv"), before);
+  EXPECT_EQ(run_myodem(args + " --table-only", &out), 1) << out;  // one point missing
+}
+
 TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
   // the sweep reads the experiment at its values, not at the default
   TempDir dir("no_default");
