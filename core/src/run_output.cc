@@ -127,6 +127,9 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
                          {"added_mass_fraction", number(record.mass_added_fraction)}};
   j["model"] = {{"elements", record.elements}, {"bonds", record.bonds}};
   for (const auto& [family, count] : record.bonds_per_family) j["model"]["bonds_per_family"][family] = count;
+  auto& units = j["quantity_units"];
+  units = nlohmann::ordered_json::object();
+  for (const auto& [name, unit] : record.quantity_units) units[name] = unit;
   auto& steps = j["steps"];
   steps = nlohmann::ordered_json::array();
   for (const auto& s : record.steps) {

@@ -96,7 +96,11 @@ void Simulation::write_run_json() {
 
 void Simulation::record_step_end(StepRecord& rec) {
   rec.end_time = context_.time;
-  for (const auto& name : model_.quantity_names()) rec.quantities[name] = model_.quantity(name).value();
+  for (const auto& name : model_.quantity_names()) {
+    const Quantity& q = model_.quantity(name);
+    rec.quantities[name] = q.value();
+    record_.quantity_units[name] = q.unit;
+  }
 }
 
 void Simulation::finish_plugins(const std::vector<std::size_t>& which) {

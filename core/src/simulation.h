@@ -64,6 +64,7 @@ struct RunRecord {
   double failed_at_time = 0;
   long long failed_element = -1;
   std::vector<StepRecord> steps;
+  std::map<std::string, std::string> quantity_units;  // of every quantity recorded in steps
   std::array<double, static_cast<int>(HostPhase::kCount)> phase_seconds{};
   // the plugin phases of the time steps, by plugin: the phase, "<Name
   // attribute=...> (line N)" and its seconds (timed on the same steps as the

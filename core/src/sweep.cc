@@ -513,9 +513,13 @@ CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, Sw
     const auto& last = experiment->steps.back();
     const fs::path any = result.folder / "points" / point_name(o.variable, o.values.front());
     const nlohmann::json j = read_point_json(any);
-    if (j.is_object() && j.contains("steps") && !j["steps"].empty() && j["steps"].back().contains("final"))
-      for (auto& [name, value] : j["steps"].back()["final"].items())
-        columns.push_back({name, "", name, last.label, "", 0});
+    if (j.is_object() && j.contains("steps") && !j["steps"].empty() && j["steps"].back().contains("final")) {
+      const auto units = j.value("quantity_units", nlohmann::json::object());
+      for (auto& [name, value] : j["steps"].back()["final"].items()) {
+        const auto u = units.is_object() ? units.find(name) : units.end();
+        columns.push_back({name, u != units.end() && u->is_string() ? u->get<std::string>() : "", name, last.label, "", 0});
+      }
+    }
   }
   const auto params = experiment->numeric_params();
   auto& rows = t.rows;

@@ -440,6 +440,30 @@ TEST(Sweep, AnEditedExperimentDoesNotResumeItsOldPoints) {
   EXPECT_EQ(run_myodem(args + " --table-only", &out), 1) << out;  // one point missing
 }
 
+// Without a <SweepTable> the table has every quantity at the end of the
+// last step, each with its own unit (run.json's quantity_units)
+TEST(Sweep, TheDefaultTableHasTheQuantitiesUnits) {
+  TempDir dir("default_table");
+  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
+  const auto from = xml.find("  <SweepTable>");
+  const auto to = xml.find("</Experiment>");
+  ASSERT_NE(from, std::string::npos);
+  xml.erase(from, to - from);
+  const fs::path file = dir / "fiber.xml";
+  test::write_text(file, xml);
+  std::string out;
+  ASSERT_EQ(run_myodem("sweep '" + file.string() + "' --vary strain=0,0.1" + kRelax + " --out '" + (dir / "s").string() +
+                           "'",
+                       &out),
+            0)
+      << out;
+  const std::string table = test::read_text(dir / "s" / "table.csv");
+  const std::string header = table.substr(0, table.find('\n'));
+  EXPECT_NE(header.find("hold.reaction [N]"), std::string::npos) << header;
+  EXPECT_NE(header.find("time [s]"), std::string::npos) << header;
+  EXPECT_EQ(run_json(dir / "s" / "points" / "strain=0")["quantity_units"]["hold.reaction"], "N");
+}
+
 TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
   // the sweep reads the experiment at its values, not at the default
   TempDir dir("no_default");
