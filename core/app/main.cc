@@ -93,7 +93,8 @@ int main(int argc, char** argv) {
   sweep->add_option("--vary", sweep_vary, "name=from:to:step or name=v1,v2,...")->required();
   sweep->add_option("--set", sweep_sets, "name=value for every point (repeatable)");
   sweep->add_option("--out", sweep_out, "sweep folder (default: <out_dir>/<name>-sweep-<name>); resumed if it exists");
-  sweep->add_option("--jobs,-j", sweep_jobs, "points run at once (default: the number of cores)");
+  sweep->add_option("--jobs,-j", sweep_jobs, "points run at once (default: the number of cores)")
+      ->check(CLI::Range(1, 1024));
   sweep->add_flag("--force", sweep_force, "discard the folder's earlier points and start again");
   sweep->add_flag("--table-only", sweep_table_only, "only rebuild table.csv and the plots from the points there");
   std::string sweep_continuation, sweep_by;

@@ -7,6 +7,7 @@
 #include <libxml/xmlerror.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <iterator>
@@ -364,7 +365,9 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                                             const std::map<std::string, std::string>& options) {
   Reader reader{file.string(), registry, {}};
   std::error_code ec;
+  if (fs::is_directory(file, ec)) throw Error(file.string() + ": is a folder, not an experiment file");
   if (!fs::is_regular_file(file, ec)) throw Error(file.string() + ": no such experiment file");
+  if (!std::ifstream(file)) throw Error(file.string() + ": cannot read the experiment file (permissions?)");
 
   // parse: no network, no entity substitution, no DTD loading
   std::pair<int, std::string> first_error{0, ""};
@@ -406,6 +409,16 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     auto values = reader.read_attributes(n, param_el->attributes, reader.params);
     ParamDecl decl{values["name"].text, values["value"].text, values["unit"].text, values["doc"].text,
                    static_cast<int>(xmlGetLineNo(n)), false};
+    {
+      // written ${name} in attributes and used as a variable in the table's
+      // expressions: an identifier
+      const std::string& nm = decl.name;
+      bool ok = !nm.empty() && (std::isalpha(static_cast<unsigned char>(nm[0])) || nm[0] == '_');
+      for (char c : nm) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_');
+      if (!ok)
+        reader.fail(decl.line, "Param", "name",
+                    "'" + nm + "' is not a parameter name: letters, digits and '_', not starting with a digit");
+    }
     if (experiment->param(decl.name) || std::any_of(reader.params.begin(), reader.params.end(),
                                                     [&](const ParamDecl& p) { return p.name == decl.name; }))
       reader.fail(decl.line, "Param", "name", "parameter '" + decl.name + "' is declared twice");
@@ -487,6 +500,11 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     const PluginDescriptor* descriptor = registry.find(name);
     if (!descriptor) reader.unknown_element(n, step_index < 0 ? "in <Experiment>" : "in <Step>");
     const int line = xmlGetLineNo(n);
+    for (xmlNode* c = n->children; c; c = c->next)
+      if (c->type == XML_ELEMENT_NODE || (c->type == XML_TEXT_NODE && !xmlIsBlankNode(c)))
+        reader.fail(xmlGetLineNo(c), name, "",
+                    c->type == XML_ELEMENT_NODE ? "<" + node_name(c) + "> cannot be inside <" + name + ">: its parameters are attributes"
+                                                : "unexpected text inside <" + name + ">: its parameters are attributes");
     auto values = reader.read_attributes(n, descriptor->params, reader.params);
     auto instance = std::make_unique<PluginInstance>();
     instance->descriptor = descriptor;
@@ -515,10 +533,15 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         case ParamType::QuantityName:
           if (!v.is_number) refs.push_back({"quantity", v.text, spec.name, order, line, name});
           break;
-        case ParamType::QuantityList:
-          for (const auto& q : instance->params.list(spec.name))
+        case ParamType::QuantityList: {
+          std::set<std::string> seen;
+          for (const auto& q : instance->params.list(spec.name)) {
+            if (!seen.insert(q).second)
+              reader.fail(line, name, spec.name, "'" + q + "' is in the list twice");
             refs.push_back({"quantity", q, spec.name, order, line, name});
+          }
           break;
+        }
         default:
           break;
       }

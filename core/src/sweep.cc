@@ -2,6 +2,7 @@
 #include "sweep.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -16,6 +17,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <sstream>
 #include <thread>
 
@@ -167,9 +169,32 @@ struct SweepPlan {
   std::vector<std::size_t> todo;
   std::vector<char> ended;  // completed before, or ended in this sweep
   std::vector<std::string> failures;
+  std::shared_ptr<void> lock;  // the folder's sweep.lock, held while the plan runs
   std::size_t none() const { return o->values.size(); }
   fs::path point_dir(std::size_t k) const { return result.folder / "points" / point_name(o->variable, o->values[k]); }
 };
+
+// An exclusive lock on <folder>/sweep.lock for as long as the result lives,
+// so that the same sweep started twice (two cluster jobs, two terminals)
+// does not run each point twice into one folder; the file is removed when
+// the sweep ends.
+std::shared_ptr<void> lock_folder(const fs::path& folder) {
+  const fs::path file = folder / "sweep.lock";
+  const int fd = open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw Error(file.string() + ": cannot create: " + std::strerror(errno));
+  if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    close(fd);
+    throw Error(folder.string() + ": another myodem sweep is running in this folder (it holds sweep.lock); "
+                "nothing was touched");
+  }
+  return std::shared_ptr<void>(new int(fd), [file](void* p) {
+    const int held = *static_cast<int*>(p);
+    std::error_code ec;
+    fs::remove(file, ec);
+    close(held);
+    delete static_cast<int*>(p);
+  });
+}
 
 int jobs_of(const SweepOptions& o) {
   return o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
@@ -282,6 +307,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   fs::create_directories(result.folder / "points", ec);
   fs::create_directories(result.folder / "logs", ec);
   if (ec) throw Error(result.folder.string() + ": cannot create: " + ec.message());
+  plan.lock = lock_folder(result.folder);
   {
     std::ofstream out(manifest);
     out << wanted.dump(2) << '\n';

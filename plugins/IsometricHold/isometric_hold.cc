@@ -69,6 +69,9 @@ class IsometricHold final : public myodem::Plugin {
     config_.strain = p.real("strain");
     if (!std::isfinite(config_.strain))
       throw myodem::ParamError("strain", "must be a finite number");
+    if (!(config_.strain > -1.0))
+      throw myodem::ParamError("strain", "must be > -1 (at -1 the moving end reaches the fixed one), got '" +
+                                             p.text("strain") + "'");
     config_.stretch_duration = p.positive("stretch_duration");
     config_.name = p.text("name");
     if (config_.name.empty())

@@ -464,6 +464,26 @@ TEST(Sweep, TheDefaultTableHasTheQuantitiesUnits) {
   EXPECT_EQ(run_json(dir / "s" / "points" / "strain=0")["quantity_units"]["hold.reaction"], "N");
 }
 
+// The same sweep started twice into one folder: the second is refused while
+// the first runs (it holds sweep.lock), nothing touched
+TEST(Sweep, ASecondSweepIntoARunningOnesFolderIsRefused) {
+  TempDir dir("locked");
+  const std::string exe = "'" + std::string(MYODEM_TEST_EXECUTABLE) + "' ";
+  const std::string args = "sweep " + kFiber + " --vary strain=0,0.1 --set ramp_duration=30 -j 2 --out '" +
+                           (dir / "s").string() + "'";
+  const std::string script = exe + args + " > '" + (dir / "first.log").string() + "' 2>&1 & p=$!; sleep 1; " + exe +
+                             args + " > '" + (dir / "second.log").string() + "' 2>&1; echo $? > '" +
+                             (dir / "second.rc").string() + "'; kill -TERM $p; wait $p";
+  test::write_text(dir / "twice.sh", script + "\n");
+  ASSERT_EQ(std::system(("sh '" + (dir / "twice.sh").string() + "'").c_str()) >> 8, 128 + 15)
+      << test::read_text(dir / "first.log");
+  EXPECT_EQ(test::read_text(dir / "second.rc"), "2\n") << test::read_text(dir / "second.log");
+  EXPECT_NE(test::read_text(dir / "second.log").find("another myodem sweep is running in this folder"),
+            std::string::npos)
+      << test::read_text(dir / "second.log");
+  EXPECT_FALSE(fs::exists(dir / "s" / "sweep.lock"));  // removed when the first ended
+}
+
 TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
   // the sweep reads the experiment at its values, not at the default
   TempDir dir("no_default");

@@ -492,6 +492,38 @@ TEST(XmlErrors, OutputClashesCheckedBeforeAnyRun) {
                      {6, "BondSpring", "", {"publishes quantity 'fiber.", "<BondSpring> at line 5 publishes already"}});
 }
 
+// Smaller things refused with their place: a parameter name that ${} and
+// the expressions cannot use, text or an element inside a plugin element,
+// a quantity listed twice, a hold that would pass its fixed end
+TEST(XmlErrors, NamesContentsListsAndTheHoldsStrain) {
+  const std::string fiber = R"(
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+)";
+  const std::string end = R"(
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+  expect_input_error(R"(<Experiment format="1">
+  <Param name="f max" value="1"/>)" + fiber + end,
+                     {2, "Param", "name", {"'f max' is not a parameter name"}});
+  expect_input_error("<Experiment format=\"1\">" + fiber + R"(  <BondSpring family="tendon" young_modulus="800e6">oops</BondSpring>)" + end,
+                     {6, "BondSpring", "", {"unexpected text inside <BondSpring>"}});
+  expect_input_error("<Experiment format=\"1\">" + fiber + R"(  <ForceSensor file="f.csv" quantities="time,time"/>)" + end,
+                     {6, "ForceSensor", "quantities", {"'time' is in the list twice"}});
+  expect_input_error("<Experiment format=\"1\">" + fiber +
+                         R"(  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="-1" stretch_duration="0.001"/>)" + end,
+                     {6, "IsometricHold", "strain", {"must be > -1"}});
+  // a folder given as the experiment
+  test::TempDir tmp("dir_as_file");
+  fs::create_directories(tmp / "exp.xml");
+  std::string output;
+  EXPECT_EQ(test::run_myodem("run " + quoted(tmp / "exp.xml"), &output), 2) << output;
+  EXPECT_NE(output.find("is a folder, not an experiment file"), std::string::npos) << output;
+}
+
 TEST(XmlErrors, ExpressionArithmetic) {
   test::TempDir tmp("xmlok");
   const fs::path file = tmp / "experiment.xml";
