@@ -156,6 +156,7 @@ struct Reader {
   std::string file;  // as given, for messages
   PluginRegistry& registry;
   std::vector<ParamDecl> params;
+  std::map<std::string, int> param_lines;  // every <Param> of the file, declared yet or not
 
   [[noreturn]] void fail(int line, const std::string& element, const std::string& attribute,
                          const std::string& message) const {
@@ -187,6 +188,10 @@ struct Reader {
       const ParamDecl* decl = nullptr;
       for (const auto& p : known)
         if (p.name == name) decl = &p;
+      if (!decl && param_lines.count(name))
+        fail(line, element, attribute,
+             "parameter '${" + name + "}' is declared later, at line " + std::to_string(param_lines.at(name)) +
+                 ": use only parameters declared before (move its <Param> up)");
       if (!decl) {
         std::vector<std::string> names;
         for (const auto& p : known) names.push_back(p.name);
@@ -404,6 +409,12 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       reader.fail(xmlGetLineNo(n), "Experiment", "", "unexpected text between elements");
   }
   const HostElement* param_el = find_host_element("Param");
+  for (xmlNode* n : children)
+    if (node_name(n) == "Param")
+      if (xmlChar* name = xmlGetProp(n, BAD_CAST "name")) {
+        reader.param_lines.emplace(reinterpret_cast<const char*>(name), static_cast<int>(xmlGetLineNo(n)));
+        xmlFree(name);
+      }
   for (xmlNode* n : children) {
     if (node_name(n) != "Param") continue;
     auto values = reader.read_attributes(n, param_el->attributes, reader.params);

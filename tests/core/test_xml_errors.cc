@@ -516,6 +516,10 @@ TEST(XmlErrors, NamesContentsListsAndTheHoldsStrain) {
   expect_input_error("<Experiment format=\"1\">" + fiber +
                          R"(  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="-1" stretch_duration="0.001"/>)" + end,
                      {6, "IsometricHold", "strain", {"must be > -1"}});
+  expect_input_error(R"(<Experiment format="1">
+  <Param name="a" value="${b}"/>
+  <Param name="b" value="1"/>)" + fiber + end,
+                     {2, "Param", "value", {"parameter '${b}' is declared later, at line 3"}});
   // a folder given as the experiment
   test::TempDir tmp("dir_as_file");
   fs::create_directories(tmp / "exp.xml");
