@@ -54,6 +54,11 @@ fs::path fiber_failing_where(const fs::path& dir, const std::string& condition) 
   return file;
 }
 
+// `myodem sweep FILE --vary strain=0,0.1`, relaxed, into `out`
+int sweep_two_points(const fs::path& file, const fs::path& out, std::string* log) {
+  return run_myodem("sweep '" + file.string() + "' --vary strain=0,0.1" + kRelax + " --out '" + out.string() + "'", log);
+}
+
 TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
   TempDir dir("sweep");
   const std::string args = "sweep " + kFiber + " --vary strain=-0.1:0.1:0.1" + kRelax + " --out '" +
@@ -401,11 +406,7 @@ TEST(Sweep, ANonFiniteCellIsNanNotTheEndOfTheTable) {
   const fs::path file = dir / "fiber.xml";
   test::write_text(file, xml);
   std::string out;
-  ASSERT_EQ(run_myodem("sweep '" + file.string() + "' --vary strain=0,0.1" + kRelax + " --out '" + (dir / "s").string() +
-                           "'",
-                       &out),
-            0)
-      << out;
+  ASSERT_EQ(sweep_two_points(file, dir / "s", &out), 0) << out;
   auto rows = read_sweep_table(dir / "s" / "table.csv");
   EXPECT_TRUE(std::isnan(rows["0"].value["ratio"]));
   EXPECT_GT(rows["0.1"].value["ratio"], 1.0);  // F_active ~0.29 N against F_passive ~1 mN
@@ -452,11 +453,7 @@ TEST(Sweep, TheDefaultTableHasTheQuantitiesUnits) {
   const fs::path file = dir / "fiber.xml";
   test::write_text(file, xml);
   std::string out;
-  ASSERT_EQ(run_myodem("sweep '" + file.string() + "' --vary strain=0,0.1" + kRelax + " --out '" + (dir / "s").string() +
-                           "'",
-                       &out),
-            0)
-      << out;
+  ASSERT_EQ(sweep_two_points(file, dir / "s", &out), 0) << out;
   const std::string table = test::read_text(dir / "s" / "table.csv");
   const std::string header = table.substr(0, table.find('\n'));
   EXPECT_NE(header.find("hold.reaction [N]"), std::string::npos) << header;
@@ -495,11 +492,7 @@ TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
   const fs::path file = dir / "fiber.xml";
   test::write_text(file, xml);
   std::string out;
-  EXPECT_EQ(run_myodem("sweep '" + file.string() + "' --vary strain=0,0.1" + kRelax + " --out '" + (dir / "s").string() +
-                           "'",
-                       &out),
-            0)
-      << out;
+  EXPECT_EQ(sweep_two_points(file, dir / "s", &out), 0) << out;
 }
 
 TEST(Sweep, ContinuationGivesTheIndependentPointsForces) {
