@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <thread>
 
 #include "experiment.h"
 #include "expression.h"
@@ -224,6 +225,12 @@ int main(int argc, char** argv) {
     options.terminal = isatty(STDOUT_FILENO);
     options.progress = run_quiet ? nullptr : stdout;
     options.profile = run_profile;
+    // more threads than cores only makes them wait for each other
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    if (run_threads > cores) {
+      std::fprintf(stderr, "myodem: --threads %d: this machine has %d cores; using %d\n", run_threads, cores, cores);
+      run_threads = cores;
+    }
     options.threads = run_threads;
     options.command_line = joined_command_line(argc, argv);
     options.overrides = parse_sets(run_sets);

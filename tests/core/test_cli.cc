@@ -12,10 +12,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "test_support.h"
@@ -83,6 +85,22 @@ TEST(Cli, AnInterruptedRunSaysSoInItsRunJson) {
       << json["message"];
   EXPECT_TRUE(fs::exists(tmp / "r" / "force.csv"));
   EXPECT_NE(test::read_text(log).find("what was written so far is kept in"), std::string::npos);
+}
+
+// More threads than cores are capped at the cores, and said so
+TEST(Cli, ThreadsAreCappedAtTheCores) {
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  if (cores >= 256) GTEST_SKIP() << "a machine of 256 cores or more";
+  test::TempDir tmp("threads");
+  std::string output;
+  ASSERT_EQ(test::run_myodem("run '" + test::scenario("single_fiber_isometric.xml").string() +
+                                 "' --set solver=relax --quiet -t 256 --out '" + (tmp / "r").string() + "'",
+                             &output),
+            0)
+      << output;
+  EXPECT_NE(output.find("--threads 256: this machine has " + std::to_string(cores) + " cores; using"), std::string::npos)
+      << output;
+  EXPECT_EQ(nlohmann::json::parse(test::read_text(tmp / "r" / "run.json"))["threads"], cores);
 }
 
 TEST(Cli, PluginsListsEveryBuiltinWithASummary) {
