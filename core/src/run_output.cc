@@ -58,7 +58,7 @@ fs::path create_run_dir(const fs::path& out_dir, const std::string& name, const 
         if (!force)
           throw Error(explicit_dir.string() + ": folder exists and is not empty; nothing was overwritten "
                       "(use --force to replace it, or choose another --out)");
-        check_force_replaceable(explicit_dir, {"run.json", "experiment.xml"}, "run folder", experiment_file);
+        check_force_replaceable(explicit_dir, {"run.json"}, "run folder", experiment_file);
         fs::remove_all(explicit_dir, ec);
         if (ec) throw Error(explicit_dir.string() + ": cannot remove: " + ec.message());
       }

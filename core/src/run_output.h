@@ -10,8 +10,8 @@ namespace myodem {
 // The folder for a new run. With `explicit_dir` empty: a new folder
 // <out_dir>/<name>-<YYYYmmdd-HHMMSS>[-N] that does not exist yet. With
 // `explicit_dir`: that folder, which must not exist or be empty, unless
-// `force` and it is a run folder (check_force_replaceable with run.json or
-// experiment.xml; then its old content is removed first). Creates it.
+// `force` and it is a run folder (check_force_replaceable with run.json;
+// then its old content is removed first). Creates it.
 // `experiment_file`: the file being run (never deleted).
 std::filesystem::path create_run_dir(const std::filesystem::path& out_dir, const std::string& name,
                                      const std::filesystem::path& explicit_dir, bool force,

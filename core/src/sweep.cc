@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -125,8 +126,13 @@ fs::path state_file_of(const fs::path& point_dir, const std::string& step) {
 
 pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, const fs::path& log,
                   const fs::path& initial_state) {
+  // the point's folder is the sweep's own (inside its locked folder): an
+  // earlier attempt's is removed here, and the run needs no --force
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  if (ec) throw Error(dir.string() + ": cannot remove an earlier attempt: " + ec.message());
   std::vector<std::string> args = {o.self_executable.string(), "run", o.experiment_file.string(), "--out",
-                                   dir.string(), "--force", "--set", o.variable + "=" + format_number(value)};
+                                   dir.string(), "--set", o.variable + "=" + format_number(value)};
   if (!o.continuation.empty()) {
     args.push_back("--save-state");
     args.push_back(o.continuation);
@@ -189,11 +195,25 @@ std::shared_ptr<void> lock_folder(const fs::path& folder) {
   }
   return std::shared_ptr<void>(new int(fd), [file](void* p) {
     const int held = *static_cast<int*>(p);
-    std::error_code ec;
-    fs::remove(file, ec);
+    // removed only if it is still ours (not another sweep's, made after a
+    // --force of that one emptied the folder)
+    struct stat mine {}, there {};
+    if (fstat(held, &mine) == 0 && stat(file.c_str(), &there) == 0 && mine.st_ino == there.st_ino &&
+        mine.st_dev == there.st_dev) {
+      std::error_code ec;
+      fs::remove(file, ec);
+    }
     close(held);
     delete static_cast<int*>(p);
   });
+}
+
+// --force, once the folder's lock is held: everything but the lock goes
+void empty_folder_but_its_lock(const fs::path& folder) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(folder, ec))
+    if (entry.path().filename() != "sweep.lock") fs::remove_all(entry.path(), ec);
+  if (ec) throw Error(folder.string() + ": cannot empty: " + ec.message());
 }
 
 int jobs_of(const SweepOptions& o) {
@@ -284,7 +304,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
       throw Error(result.folder.string() + ": exists and is not a sweep folder; nothing was touched (choose another --out)");
   }
   if (o.force && fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec))
-    check_force_replaceable(result.folder, {"sweep.json", "points"}, "sweep folder", o.experiment_file);
+    check_force_replaceable(result.folder, {"sweep.json"}, "sweep folder", o.experiment_file);
   // a finished point is kept only if it is the point this file gives now
   // (an edited experiment would otherwise mix two experiments in a table)
   if (!o.force)
@@ -303,11 +323,15 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
                     "point again; or use --out for a new folder");
     }
   if (check_only) return plan;
-  if (o.force) fs::remove_all(result.folder, ec);
+  // the lock first: no other sweep runs here from now on (a --force of
+  // this one would otherwise empty a running sweep's folder)
+  fs::create_directories(result.folder, ec);
+  if (ec) throw Error(result.folder.string() + ": cannot create: " + ec.message());
+  plan.lock = lock_folder(result.folder);
+  if (o.force) empty_folder_but_its_lock(result.folder);
   fs::create_directories(result.folder / "points", ec);
   fs::create_directories(result.folder / "logs", ec);
   if (ec) throw Error(result.folder.string() + ": cannot create: " + ec.message());
-  plan.lock = lock_folder(result.folder);
   {
     std::ofstream out(manifest);
     out << wanted.dump(2) << '\n';
@@ -459,7 +483,9 @@ void run_points(std::vector<SweepPlan>& plans, int jobs, bool terminal) {
     // with points waiting for a state, poll (a state appears while its
     // point still runs its later steps); else block until a point ends
     int status = 0;
-    const pid_t pid = waitpid(-1, &status, waiting.empty() ? 0 : WNOHANG);
+    // polled, never blocking: a signal that came after the check at the
+    // top would otherwise wait for a point to end
+    const pid_t pid = waitpid(-1, &status, WNOHANG);
     if (pid < 0 && errno == EINTR) continue;  // a signal: seen at the top
     if (pid < 0) break;
     if (pid == 0) {
@@ -730,9 +756,15 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     for (const SweepOptions& c : curves) check_tabulated(c.out, c);
   else if (!o.force)
     for (const SweepOptions& c : curves) prepare_sweep(c, registry, "", true);
+  std::shared_ptr<void> family_lock;
   if (o.force && !table_only && fs::exists(family.folder, ec) && !fs::is_empty(family.folder, ec)) {
     check_force_replaceable(family.folder, {"family.json"}, "family folder", o.experiment_file);
-    fs::remove_all(family.folder, ec);
+    // the family's lock, then every curve's, before anything goes
+    family_lock = lock_folder(family.folder);
+    std::vector<std::shared_ptr<void>> curve_locks;
+    for (const SweepOptions& c : curves)
+      if (fs::is_directory(c.out, ec)) curve_locks.push_back(lock_folder(c.out));
+    empty_folder_but_its_lock(family.folder);
   }
   if (!table_only) {
     fs::create_directories(family.folder, ec);

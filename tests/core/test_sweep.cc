@@ -298,7 +298,7 @@ TEST(Sweep, ForceReplacesOnlyASweepsFolder) {
   const std::string out_u = " --out '" + (dir / "u").string() + "' --force";
   std::string out;
   EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + out_u, &out), 2) << out;
-  EXPECT_NE(out.find("is not a sweep folder (no sweep.json or points); --force replaces only a sweep folder"),
+  EXPECT_NE(out.find("is not a sweep folder (no sweep.json); --force replaces only a sweep folder"),
             std::string::npos)
       << out;
   EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1 --by alpha_max=0.5,1" + kRelax + out_u, &out), 2)
@@ -470,7 +470,9 @@ TEST(Sweep, ASecondSweepIntoARunningOnesFolderIsRefused) {
                            (dir / "s").string() + "'";
   const std::string script = exe + args + " > '" + (dir / "first.log").string() + "' 2>&1 & p=$!; sleep 1; " + exe +
                              args + " > '" + (dir / "second.log").string() + "' 2>&1; echo $? > '" +
-                             (dir / "second.rc").string() + "'; kill -TERM $p; wait $p";
+                             (dir / "second.rc").string() + "'; " + exe + args + " --force > '" +
+                             (dir / "third.log").string() + "' 2>&1; echo $? > '" + (dir / "third.rc").string() +
+                             "'; kill -TERM $p; wait $p";
   test::write_text(dir / "twice.sh", script + "\n");
   ASSERT_EQ(std::system(("sh '" + (dir / "twice.sh").string() + "'").c_str()) >> 8, 128 + 15)
       << test::read_text(dir / "first.log");
@@ -478,6 +480,12 @@ TEST(Sweep, ASecondSweepIntoARunningOnesFolderIsRefused) {
   EXPECT_NE(test::read_text(dir / "second.log").find("another myodem sweep is running in this folder"),
             std::string::npos)
       << test::read_text(dir / "second.log");
+  // nor does --force empty it under the running sweep
+  EXPECT_EQ(test::read_text(dir / "third.rc"), "2\n") << test::read_text(dir / "third.log");
+  EXPECT_NE(test::read_text(dir / "third.log").find("another myodem sweep is running in this folder"),
+            std::string::npos)
+      << test::read_text(dir / "third.log");
+  EXPECT_EQ(run_json(dir / "s" / "points" / "strain=0")["status"], "interrupted");  // the first's, told by it
   EXPECT_FALSE(fs::exists(dir / "s" / "sweep.lock"));  // removed when the first ended
 }
 

@@ -639,6 +639,11 @@ TEST(XmlErrors, ForceReplacesOnlyARunFolder) {
       << output;
   EXPECT_NE(output.find("is not a run folder"), std::string::npos) << output;
   EXPECT_EQ(test::read_text(other / "data.csv"), "1,2");
+  // a folder of one's own that happens to hold an experiment.xml
+  test::write_text(other / "experiment.xml", "<mine/>");
+  EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(other) + " --quiet --force", &output), 2)
+      << output;
+  EXPECT_EQ(test::read_text(other / "experiment.xml"), "<mine/>");
   // the experiment's own folder
   EXPECT_EQ(test::run_myodem("run " + quoted(file) + " --out " + quoted(mine) + " --quiet --force", &output), 2)
       << output;
