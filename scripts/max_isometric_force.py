@@ -60,6 +60,8 @@ import xml.etree.ElementTree
 from argtypes import positive_int
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+# written first into --out: the mark of a folder --force may replace
+MARKER = "max_isometric_force.json"
 FMAX = 0.3  # N per fiber
 
 # the fast protocol (see the docstring), and its longer settle at the
@@ -170,11 +172,13 @@ def main():
         out = os.path.realpath(args.out)
         if os.path.commonpath([out, os.getcwd()]) == out:
             sys.exit(f"{args.out}: is the current folder or holds it; --force does not empty it (nothing was touched)")
-        if not any(os.path.exists(os.path.join(out, f)) for f in ("runs", "table.csv")):
-            sys.exit(f"{args.out}: holds no table of this script (no runs/ or table.csv); --force replaces only "
+        if not os.path.exists(os.path.join(out, MARKER)):
+            sys.exit(f"{args.out}: is not a folder of this script (no {MARKER}); --force replaces only "
                      "such a folder, so nothing was touched (choose another --out)")
         shutil.rmtree(args.out)
     os.makedirs(os.path.join(args.out, "runs"))
+    with open(os.path.join(args.out, MARKER), "w") as f:
+        json.dump({"script": "max_isometric_force.py", "argv": sys.argv[1:]}, f, indent=1)
 
     def protocol(scenario):
         if args.protocol == "relax":

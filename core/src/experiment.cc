@@ -54,6 +54,39 @@ std::map<std::string, double> Experiment::numeric_params() const {
   return values;
 }
 
+namespace {
+void strip_presentation(xmlNode* node) {
+  for (xmlNode* c = node->children; c;) {
+    xmlNode* next = c->next;
+    const bool drop = c->type == XML_COMMENT_NODE ||
+                      (c->type == XML_ELEMENT_NODE && (xmlStrEqual(c->name, BAD_CAST "SweepTable") ||
+                                                       xmlStrEqual(c->name, BAD_CAST "SweepPlot")));
+    if (drop) {
+      xmlUnlinkNode(c);
+      xmlFreeNode(c);
+    } else if (c->type == XML_ELEMENT_NODE) {
+      if (xmlStrEqual(c->name, BAD_CAST "Param")) xmlUnsetProp(c, BAD_CAST "doc");
+      strip_presentation(c);
+    }
+    c = next;
+  }
+}
+}  // namespace
+
+std::string experiment_physics(const std::string& document) {
+  xmlDocPtr doc = xmlReadMemory(document.data(), static_cast<int>(document.size()), "experiment.xml", nullptr,
+                                XML_PARSE_NONET | XML_PARSE_NOBLANKS | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+  if (!doc) return document;  // not XML: compared as it is
+  if (xmlNode* root = xmlDocGetRootElement(doc)) strip_presentation(root);
+  xmlChar* buffer = nullptr;
+  int size = 0;
+  xmlDocDumpMemory(doc, &buffer, &size);
+  std::string out(reinterpret_cast<const char*>(buffer), static_cast<std::size_t>(size));
+  xmlFree(buffer);
+  xmlFreeDoc(doc);
+  return out;
+}
+
 std::pair<std::string, std::string> parse_assignment(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
@@ -343,6 +376,7 @@ struct DeclCollector : Declarations {
   void creates_set(const std::string& name) override { out.push_back({"set", name, order, line, element}); }
   void creates_family(const std::string& name) override { out.push_back({"family", name, order, line, element}); }
   void publishes(const std::string& name) override { out.push_back({"quantity", name, order, line, element}); }
+  void writes(const std::string& path) override { out.push_back({"output", path, order, line, element}); }
 };
 
 void capture_xml_error(void* user, const xmlError* error) {
@@ -368,7 +402,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                                             const std::map<std::string, std::string>& overrides,
                                             PluginRegistry& registry,
                                             const std::map<std::string, std::string>& options) {
-  Reader reader{file.string(), registry, {}};
+  Reader reader{file.string(), registry, {}, {}};
   std::error_code ec;
   if (fs::is_directory(file, ec)) throw Error(file.string() + ": is a folder, not an experiment file");
   if (!fs::is_regular_file(file, ec)) throw Error(file.string() + ": no such experiment file");
@@ -425,10 +459,11 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       // expressions: an identifier
       const std::string& nm = decl.name;
       bool ok = !nm.empty() && (std::isalpha(static_cast<unsigned char>(nm[0])) || nm[0] == '_');
-      for (char c : nm) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_');
+      for (char c : nm) ok = ok && (std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '.' || c == '-');
       if (!ok)
         reader.fail(decl.line, "Param", "name",
-                    "'" + nm + "' is not a parameter name: letters, digits and '_', not starting with a digit");
+                    "'" + nm + "' is not a parameter name: letters, digits, '_', '.' and '-', starting with a "
+                    "letter or '_'");
     }
     if (experiment->param(decl.name) || std::any_of(reader.params.begin(), reader.params.end(),
                                                     [&](const ParamDecl& p) { return p.name == decl.name; }))
@@ -597,7 +632,9 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       const std::filesystem::path png(plot.file);
       if (plot.file.find_first_of("/\\") != std::string::npos)
         reader.fail(line, "SweepPlot", "file", "must be a file name in the sweep folder (no '/'), got '" + plot.file + "'");
-      if (png.extension() != ".png" || png.stem().empty() || png.stem() == ".")
+      std::string extension = png.extension().string();
+      for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      if (extension != ".png" || png.stem().empty() || png.stem() == ".")
         reader.fail(line, "SweepPlot", "file", "must name a PNG file (name.png), got '" + plot.file + "'");
       for (const PlotSpec& other : experiment->plots)
         if (std::filesystem::path(other.file).stem() == png.stem())
@@ -744,29 +781,26 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                         std::to_string(at->second->line) + " publishes already (two instances of one plugin on the "
                         "same thing?)");
     }
-    std::map<std::string, const PluginInstance*> writer;
-    for (const auto& instance : experiment->instances)
-      for (const auto& spec : instance->descriptor->params) {
-        if (spec.type != ParamType::Path) continue;
-        const std::string text = instance->params.text(spec.name);
-        const std::string path = std::filesystem::path(text).lexically_normal().string();
-        if (path == "run.json" || path == "experiment.xml" ||
-            (path.rfind("state-", 0) == 0 && std::filesystem::path(path).extension() == ".bin"))
-          reader.fail(instance->line, instance->name(), spec.name,
-                      "'" + text + "' is myodem's own file in the run folder; choose another name");
-        const auto [at, fresh] = writer.emplace(path, instance.get());
-        if (!fresh)
-          reader.fail(instance->line, instance->name(), spec.name,
-                      "'" + text + "' is written by <" + at->second->name() + "> at line " +
-                          std::to_string(at->second->line) + " already; give each output its own name");
-      }
+    std::map<std::string, const Declared*> writer;
+    for (const Declared& d : declared) {
+      if (d.kind != "output") continue;
+      const std::string path = std::filesystem::path(d.name).lexically_normal().string();
+      if (path == "run.json" || path == "experiment.xml" ||
+          (path.rfind("state-", 0) == 0 && std::filesystem::path(path).extension() == ".bin"))
+        reader.fail(d.line, d.element, "", "writes '" + d.name + "', myodem's own file in the run folder; choose another name");
+      const auto [at, fresh] = writer.emplace(path, &d);
+      if (!fresh)
+        reader.fail(d.line, d.element, "",
+                    "writes '" + d.name + "', which <" + at->second->element + "> at line " +
+                        std::to_string(at->second->line) + " writes already; give each output its own name");
+    }
   }
 
   // 5. the sweep table: step labels and quantity names must exist, each
   // column name once, expressions of the parameters and the columns before
   std::vector<std::string> column_names;
-  std::vector<std::string> param_names;
-  for (const auto& p : experiment->params) param_names.push_back(p.name);
+  std::vector<std::string> param_names;  // the numeric ones: the table's variables
+  for (const auto& [name, value] : experiment->numeric_params()) param_names.push_back(name);
   for (const auto& col : experiment->table) {
     if (std::find(column_names.begin(), column_names.end(), col.name) != column_names.end())
       reader.fail(col.line, "Column", "name", "column '" + col.name + "' is in the table twice");

@@ -120,6 +120,12 @@ std::unique_ptr<Experiment> load_experiment(
     PluginRegistry& registry,
     const std::map<std::string, std::string>& options = {});
 
+// The part of an experiment document (as run) that decides its results:
+// without comments, the Params' doc texts and the sweep's <SweepTable> and
+// <SweepPlot> (how a sweep tabulates and plots, not what a point computes).
+// Two documents that differ only there give the same points.
+std::string experiment_physics(const std::string& document);
+
 // Parses "name=value" (for --set). Throws Error.
 std::pair<std::string, std::string> parse_assignment(const std::string& text);
 

@@ -120,6 +120,12 @@ std::string point_status(const fs::path& dir) {
   return j.is_object() ? j["status"].get<std::string>() : "";
 }
 
+// completed, with the experiment.xml it was run from (to compare on resume)
+bool finished_point(const fs::path& dir) {
+  std::error_code ec;
+  return point_status(dir) == "completed" && fs::is_regular_file(dir / "experiment.xml", ec);
+}
+
 fs::path state_file_of(const fs::path& point_dir, const std::string& step) {
   return point_dir / ("state-" + step + ".bin");
 }
@@ -307,20 +313,22 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
     check_force_replaceable(result.folder, {"sweep.json"}, "sweep folder", o.experiment_file);
   // a finished point is kept only if it is the point this file gives now
   // (an edited experiment would otherwise mix two experiments in a table)
+  // (comments, the Params' docs, the table and the plots may change)
   if (!o.force)
     for (double v : o.values) {
       const fs::path dir = result.folder / "points" / point_name(o.variable, v);
-      if (point_status(dir) != "completed") continue;
+      if (!finished_point(dir)) continue;
       auto overrides = o.overrides;
       overrides[o.variable] = format_number(v);
       std::ifstream in(dir / "experiment.xml");
       std::stringstream was;
       was << in.rdbuf();
-      if (was.str() != load_experiment(o.experiment_file, overrides, registry)->document_as_run)
+      if (experiment_physics(was.str()) !=
+          experiment_physics(load_experiment(o.experiment_file, overrides, registry)->document_as_run))
         throw Error(dir.string() + " was run from another version of " + o.experiment_file.string() +
-                    " (its experiment.xml differs from what the file gives now); nothing was touched. "
-                    "--table-only rebuilds the table and plots from the points as they are; --force runs every "
-                    "point again; or use --out for a new folder");
+                    " (its experiment.xml differs from what the file gives now, beyond comments, docs, the table "
+                    "and the plots); nothing was touched. --table-only rebuilds the table and plots from the points "
+                    "as they are; --force runs every point again; or use --out for a new folder");
     }
   if (check_only) return plan;
   // the lock first: no other sweep runs here from now on (a --force of
@@ -340,7 +348,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   plan.ended.assign(o.values.size(), 0);
   for (std::size_t k = 0; k < o.values.size(); ++k) {
     const fs::path dir = plan.point_dir(k);
-    if (point_status(dir) == "completed") {
+    if (finished_point(dir)) {
       ++result.skipped;
       plan.ended[k] = 1;
     } else {

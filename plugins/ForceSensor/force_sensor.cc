@@ -55,6 +55,8 @@ class ForceSensor final : public myodem::Plugin {
                                "must name at least one quantity");
   }
 
+  void declare(myodem::Declarations& d) const override { d.writes(config_.file.string()); }
+
   void init(Context& ctx) override {
     // resolve the quantities once
     const myodem::Model& model = ctx.model;

@@ -157,6 +157,11 @@ class ModelPicture final : public myodem::Plugin {
     config_.bond_families = split_names(p.text("bond_families"));
   }
 
+  void declare(myodem::Declarations& d) const override {
+    for (const char* extension : {".png", ".gp", ".dat"})
+      d.writes(with_extension(config_.file, extension).string());
+  }
+
   void init(Context& ctx) override {
     // check everything before the run: the pictures' files are new, gnuplot
     // is there

@@ -239,6 +239,8 @@ class VtkWriter final : public myodem::Plugin {
     config_.binary = p.text("format") == "binary";
   }
 
+  void declare(myodem::Declarations& d) const override { d.writes(config_.folder.string()); }
+
   void init(Context& ctx) override {
     // a new folder, or an empty one: snapshots are never overwritten
     dir_ = ctx.run_dir / config_.folder;

@@ -426,6 +426,20 @@ TEST(Sweep, AnEditedExperimentDoesNotResumeItsOldPoints) {
   ASSERT_EQ(run_myodem(args, &out), 0) << out;
   ASSERT_EQ(run_myodem(args, &out), 0) << out;  // unchanged: resumed, nothing run
   EXPECT_NE(out.find("2 points (2 already done)"), std::string::npos) << out;
+  // comments, docs, the table's and the plots' presentation: the same points
+  {
+    std::string cosmetic = xml;
+    cosmetic.insert(cosmetic.find("<Step"), "<!-- a note of mine -->\n  ");
+    const auto doc = cosmetic.find("doc=\"maximal isometric force of a fiber\"");
+    ASSERT_NE(doc, std::string::npos);
+    cosmetic.replace(doc, std::string("doc=\"maximal isometric force of a fiber\"").size(), "doc=\"Fmax\"");
+    const auto title = cosmetic.find("title=\"Single fiber");
+    ASSERT_NE(title, std::string::npos);
+    cosmetic.insert(title + 7, "My ");
+    test::write_text(file, cosmetic);
+    ASSERT_EQ(run_myodem(args, &out), 0) << out;
+    EXPECT_NE(out.find("2 points (2 already done)"), std::string::npos) << out;
+  }
   fs::remove_all(dir / "s" / "points" / "strain=0.1");  // as if interrupted
   const std::string key = "<Param name=\"fmax\" value=\"0.3\"";
   const auto at = xml.find(key);

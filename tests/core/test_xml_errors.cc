@@ -467,6 +467,16 @@ TEST(XmlErrors, SweepTableExpressionsCheckedBeforeAnyRun) {
     SCOPED_TRACE(c.rest);
     expect_input_error(head + c.rest + "\n</Experiment>\n", {c.line, c.element, c.attribute, {c.message}});
   }
+  // a text parameter is no variable of the table (only numbers are)
+  std::string text_param = head;
+  text_param.replace(text_param.find("<Param name=\"strain\" value=\"0.01\"/>"),
+                     std::string("<Param name=\"strain\" value=\"0.01\"/>").size(), "<Param name=\"mode\" value=\"fast\"/>");
+  text_param.replace(text_param.find("strain=\"${strain}\""), std::string("strain=\"${strain}\"").size(), "strain=\"0.01\"");
+  expect_input_error(text_param + R"(    <Column name="G" expression="F*mode"/>
+  </SweepTable>
+</Experiment>
+)",
+                     {12, "Column", "expression", {"Unexpected token"}});
 }
 
 // Clashes that would only show once the run had started (its folder made):
@@ -485,9 +495,9 @@ TEST(XmlErrors, OutputClashesCheckedBeforeAnyRun) {
 )";
   expect_input_error(head + R"(  <ForceSensor file="f.csv" quantities="time"/>
   <ForceSensor file="f.csv" quantities="time"/>)" + tail,
-                     {7, "ForceSensor", "file", {"'f.csv' is written by <ForceSensor> at line 6 already"}});
+                     {7, "ForceSensor", "", {"writes 'f.csv', which <ForceSensor> at line 6 writes already"}});
   expect_input_error(head + R"(  <ForceSensor file="run.json" quantities="time"/>)" + tail,
-                     {6, "ForceSensor", "file", {"is myodem's own file in the run folder"}});
+                     {6, "ForceSensor", "", {"myodem's own file in the run folder"}});
   expect_input_error(head + R"(  <BondSpring family="fiber" young_modulus="37.44e3"/>)" + tail,
                      {6, "BondSpring", "", {"publishes quantity 'fiber.", "<BondSpring> at line 5 publishes already"}});
 }

@@ -146,6 +146,10 @@ class Declarations {
   virtual void creates_set(const std::string& name) = 0;
   virtual void creates_family(const std::string& name) = 0;
   virtual void publishes(const std::string& quantity) = 0;
+  // A file or folder the plugin writes in the run folder (relative to it):
+  // two outputs into one name, or into myodem's own files (run.json,
+  // experiment.xml, state-*.bin), are refused before anything runs.
+  virtual void writes(const std::string& run_relative_path) { (void)run_relative_path; }
 };
 
 class Plugin {
