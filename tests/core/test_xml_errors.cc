@@ -452,12 +452,12 @@ TEST(XmlErrors, SweepTableExpressionsCheckedBeforeAnyRun) {
     std::string element, attribute, message;
   } cases[] = {
       {R"(    <Column name="G" expression="F - Fx"/>
-  </SweepTable>)", 12, "Column", "expression", "Unexpected token"},
+  </SweepTable>)", 12, "Column", "expression", "Unexpected token \"Fx\""},
       {R"(    <Column name="G" expression="G*2"/>
-  </SweepTable>)", 12, "Column", "expression", "the columns before it"},
+  </SweepTable>)", 12, "Column", "expression", "Unexpected token \"G\" found at position 0"},
       {R"(    <Column name="G" expression="H*2"/>
     <Column name="H" expression="F*2"/>
-  </SweepTable>)", 12, "Column", "expression", "Unexpected token"},
+  </SweepTable>)", 12, "Column", "expression", "Unexpected token \"H\""},
       {R"(    <Column name="F" expression="2"/>
   </SweepTable>)", 12, "Column", "name", "is in the table twice"},
       {R"(  </SweepTable>
