@@ -345,7 +345,7 @@ TEST(Sweep, ASignalStopsThePointsAndKeepsTheTable) {
   const std::string args = "sweep " + kFiber + " --vary strain=0:0.3:0.1 --set ramp_duration=30 -j 2 --out '" +
                            (dir / "s").string() + "'";
   const std::string script = "'" + std::string(MYODEM_TEST_EXECUTABLE) + "' " + args +
-                             " > '" + (dir / "log").string() + "' 2>&1 & p=$!; sleep 2; kill -TERM $p; wait $p";
+                             " > '" + (dir / "log").string() + "' 2>&1 & p=$!; sleep 3; kill -TERM $p; wait $p";
   test::write_text(dir / "signal.sh", script + "\n");
   const int status = std::system(("sh '" + (dir / "signal.sh").string() + "'").c_str());
   ASSERT_TRUE(WIFEXITED(status));
@@ -482,7 +482,7 @@ TEST(Sweep, ASecondSweepIntoARunningOnesFolderIsRefused) {
   const std::string exe = "'" + std::string(MYODEM_TEST_EXECUTABLE) + "' ";
   const std::string args = "sweep " + kFiber + " --vary strain=0,0.1 --set ramp_duration=30 -j 2 --out '" +
                            (dir / "s").string() + "'";
-  const std::string script = exe + args + " > '" + (dir / "first.log").string() + "' 2>&1 & p=$!; sleep 1; " + exe +
+  const std::string script = exe + args + " > '" + (dir / "first.log").string() + "' 2>&1 & p=$!; sleep 2; " + exe +
                              args + " > '" + (dir / "second.log").string() + "' 2>&1; echo $? > '" +
                              (dir / "second.rc").string() + "'; " + exe + args + " --force > '" +
                              (dir / "third.log").string() + "' 2>&1; echo $? > '" + (dir / "third.rc").string() +
