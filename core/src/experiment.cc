@@ -258,8 +258,10 @@ struct Reader {
         break;
       case ParamType::Integer: {
         const double x = number();
-        if (x != std::floor(x) || std::fabs(x) > 9e15)
+        if (x != std::floor(x))
           fail(line, element, spec.name, "expected a whole number, got '" + text + "'");
+        if (std::fabs(x) > 9e15)
+          fail(line, element, spec.name, "'" + text + "' is too large for a whole number (at most 9e15)");
         v.real = x;
         v.integer = static_cast<long long>(x);
         v.is_number = true;

@@ -26,6 +26,11 @@ bool parse_plain_number(const std::string& text, double& value) {
   return *end == '\0' && std::isfinite(value);
 }
 
+// the text as quoted in a message: a long one cut to its start
+std::string shown(const std::string& text) {
+  return text.size() <= 200 ? text : text.substr(0, 200) + "... (" + std::to_string(text.size()) + " characters)";
+}
+
 double run_parser(const std::string& text,
                   const std::map<std::string, double>* variables, bool finite_only = true) {
   mu::Parser parser;
@@ -39,12 +44,12 @@ double run_parser(const std::string& text,
     const double result = parser.Eval();
     // muparser's comma operator: "0,2" would be 2, silently
     if (parser.GetNumResults() > 1)
-      throw Error("bad number '" + text + "': a comma separates two values (write decimals with '.', and no "
+      throw Error("bad number '" + shown(text) + "': a comma separates two values (write decimals with '.', and no "
                   "thousands separator)");
-    if (finite_only && !std::isfinite(result)) throw Error("bad number '" + text + "': the result is not finite");
+    if (finite_only && !std::isfinite(result)) throw Error("bad number '" + shown(text) + "': the result is not finite");
     return result;
   } catch (const mu::Parser::exception_type& e) {
-    throw Error("bad number '" + text + "': " + e.GetMsg());
+    throw Error("bad number '" + shown(text) + "': " + shown(e.GetMsg()));
   }
 }
 }  // namespace

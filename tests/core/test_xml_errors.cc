@@ -530,6 +530,16 @@ TEST(XmlErrors, NamesContentsListsAndTheHoldsStrain) {
   <Param name="a" value="${b}"/>
   <Param name="b" value="1"/>)" + fiber + end,
                      {2, "Param", "value", {"parameter '${b}' is declared later, at line 3"}});
+  expect_input_error("<Experiment format=\"1\">" + fiber + R"(  <ForceSensor file="f.csv" every="1e30" quantities="time"/>)" + end,
+                     {6, "ForceSensor", "every", {"'1e30' is too large for a whole number"}});
+  // a huge bad value is shown cut, not echoed whole
+  try {
+    evaluate_number(std::string(100000, 'a'));
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_LT(std::string(e.what()).size(), 600u);
+    EXPECT_NE(std::string(e.what()).find("(100000 characters)"), std::string::npos);
+  }
   // a folder given as the experiment
   test::TempDir tmp("dir_as_file");
   fs::create_directories(tmp / "exp.xml");
