@@ -472,7 +472,14 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       reader.fail(decl.line, "Param", "name", "parameter '" + decl.name + "' is declared twice");
     auto it = overrides.find(decl.name);
     if (it != overrides.end()) {
-      decl.value = it->second;
+      // a --set value may use the parameters declared before this one, as
+      // the Param's own value may
+      try {
+        decl.value = reader.substitute(it->second, decl.line, "Param", "value", reader.params);
+      } catch (const InputError& e) {
+        throw Error((options.count(decl.name) ? options.at(decl.name) : "--set " + decl.name + "=" + it->second) +
+                    ": " + e.detail());
+      }
       decl.overridden = true;
       set_attribute_text(n, "value", decl.value);
     }

@@ -248,6 +248,35 @@ TEST(XmlErrors, UnknownParameterSuggestsNearest) {
                      {6, "BondSpring", "young_modulus", {"unknown parameter '${modulsu}'", "did you mean 'modulus'"}});
 }
 
+// A --set value may use the parameters declared before its own, as the
+// Param's value may; a later or unknown one is refused, naming --set
+TEST(XmlErrors, SetValuesMayUseEarlierParameters) {
+  test::TempDir tmp("setsubst");
+  const fs::path file = tmp / "experiment.xml";
+  test::write_text(file, R"(<Experiment format="1">
+  <Param name="base" value="1e3"/>
+  <Param name="modulus" value="2e3"/>
+  <Param name="later" value="5"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="${modulus}"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)");
+  auto experiment = load_experiment(file, {{"modulus", "3*${base}"}}, test::registry());
+  EXPECT_EQ(experiment->param("modulus")->value, "3*1e3");
+  EXPECT_NEAR(experiment->instances.back()->params.real("young_modulus"), 3e3, 1e-9);
+  try {
+    load_experiment(file, {{"modulus", "${later}"}}, test::registry());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--set modulus=${later}: parameter '${later}' is declared later, at line 4"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(XmlErrors, SetOfAnUndeclaredParameterSuggestsNearest) {
   test::TempDir tmp("xmlerr");
   const fs::path file = tmp / "experiment.xml";
