@@ -780,28 +780,23 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   // made): a quantity published twice, two outputs into one file, an output
   // into myodem's own files
   {
-    std::map<std::string, const Declared*> publisher;
+    // the first declaration of a quantity or an output is the one; a
+    // second is refused
+    std::map<std::pair<std::string, std::string>, const Declared*> first;
     for (const Declared& d : declared) {
-      if (d.kind != "quantity") continue;
-      const auto [at, fresh] = publisher.emplace(d.name, &d);
-      if (!fresh)
-        reader.fail(d.line, d.element, "",
-                    "publishes quantity '" + d.name + "', which <" + at->second->element + "> at line " +
-                        std::to_string(at->second->line) + " publishes already (two instances of one plugin on the "
-                        "same thing?)");
-    }
-    std::map<std::string, const Declared*> writer;
-    for (const Declared& d : declared) {
-      if (d.kind != "output") continue;
-      const std::string path = std::filesystem::path(d.name).lexically_normal().string();
-      if (path == "run.json" || path == "experiment.xml" ||
-          (path.rfind("state-", 0) == 0 && std::filesystem::path(path).extension() == ".bin"))
+      const bool output = d.kind == "output";
+      if (!output && d.kind != "quantity") continue;
+      const std::string key = output ? std::filesystem::path(d.name).lexically_normal().string() : d.name;
+      if (output && (key == "run.json" || key == "experiment.xml" ||
+                     (key.rfind("state-", 0) == 0 && std::filesystem::path(key).extension() == ".bin")))
         reader.fail(d.line, d.element, "", "writes '" + d.name + "', myodem's own file in the run folder; choose another name");
-      const auto [at, fresh] = writer.emplace(path, &d);
+      const auto [at, fresh] = first.emplace(std::make_pair(d.kind, key), &d);
       if (!fresh)
         reader.fail(d.line, d.element, "",
-                    "writes '" + d.name + "', which <" + at->second->element + "> at line " +
-                        std::to_string(at->second->line) + " writes already; give each output its own name");
+                    (output ? "writes '" : "publishes quantity '") + d.name + "', which <" + at->second->element +
+                        "> at line " + std::to_string(at->second->line) +
+                        (output ? " writes already; give each output its own name"
+                                : " publishes already (two instances of one plugin on the same thing?)"));
     }
   }
 

@@ -101,18 +101,17 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
   j["command_line"] = options.command_line;
   j["status"] = record.status;
   if (!record.message.empty()) j["message"] = record.message;
-  if (record.status == "failed") {
-    j["failure"] = {{"step", record.failed_step},
-                    {"time_step", record.failed_at_step},
-                    {"time", number(record.failed_at_time)},
-                    {"element", record.failed_element},
-                    {"note", "everything written before the failure is kept in this folder"}};
-  } else if (record.status == "interrupted") {
-    j["interruption"] = {{"signal", record.signal},
-                         {"step", record.failed_step},
-                         {"time_step", record.failed_at_step},
-                         {"time", number(record.failed_at_time)},
-                         {"note", "everything written before the signal is kept in this folder"}};
+  const bool failed = record.status == "failed";
+  if (failed || record.status == "interrupted") {
+    // where the run stopped
+    nlohmann::ordered_json where = {{"step", record.failed_step},
+                                    {"time_step", record.failed_at_step},
+                                    {"time", number(record.failed_at_time)}};
+    if (failed) where["element"] = record.failed_element;
+    else where["signal"] = record.signal;
+    where["note"] = std::string("everything written before the ") + (failed ? "failure" : "signal") +
+                    " is kept in this folder";
+    j[failed ? "failure" : "interruption"] = where;
   }
   auto& params = j["parameters"];
   params = nlohmann::ordered_json::object();

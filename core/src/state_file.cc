@@ -94,22 +94,37 @@ void read_header(std::istream& in, const fs::path& file) {
     throw Error(file.string() + ": state file format " + std::to_string(format) + ", this myodem reads format " +
                 std::to_string(kFormat));
 }
+
+// what follows the magic and the format: the element count, the model's
+// fingerprint, the step label and the note; `in` is left at the arrays
+struct StateHeader {
+  std::uint64_t elements = 0, fingerprint = 0;
+  std::string label;
+};
+StateHeader read_rest_of_header(std::istream& in, const fs::path& file) {
+  StateHeader h;
+  in.read(reinterpret_cast<char*>(&h.elements), sizeof h.elements);
+  in.read(reinterpret_cast<char*>(&h.fingerprint), sizeof h.fingerprint);
+  auto read_string = [&] {
+    std::uint32_t len = 0;
+    in.read(reinterpret_cast<char*>(&len), sizeof len);
+    if (!in || len > (1u << 20)) throw Error(file.string() + ": truncated state file");
+    std::string out(len, '\0');
+    in.read(out.data(), len);
+    return out;
+  };
+  h.label = read_string();
+  read_string();  // the note, for a human reader
+  if (!in) throw Error(file.string() + ": truncated state file");
+  return h;
+}
 }  // namespace
 
 void check_state_file_header(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
   read_header(in, file);
-  // and its size: the header's element count, two strings, six arrays
-  std::uint64_t n = 0, fingerprint = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof n);
-  in.read(reinterpret_cast<char*>(&fingerprint), sizeof fingerprint);
-  for (int k = 0; k < 2 && in; ++k) {
-    std::uint32_t len = 0;
-    in.read(reinterpret_cast<char*>(&len), sizeof len);
-    if (len > (1u << 20)) throw Error(file.string() + ": truncated or damaged state file");
-    in.seekg(len, std::ios::cur);
-  }
-  if (!in) throw Error(file.string() + ": truncated state file");
+  // and its size: the header, then six arrays of the header's element count
+  const std::uint64_t n = read_rest_of_header(in, file).elements;
   const auto arrays = static_cast<std::uintmax_t>(in.tellg());
   std::error_code ec;
   const std::uintmax_t size = fs::file_size(file, ec);
@@ -122,20 +137,9 @@ std::string read_state_file(const fs::path& file, Model& model) {
   std::ifstream in(file, std::ios::binary);
   read_header(in, file);
   auto fail = [&](const std::string& why) { return Error(file.string() + ": " + why); };
-  std::uint64_t n = 0, fingerprint = 0;
-  in.read(reinterpret_cast<char*>(&n), sizeof n);
-  in.read(reinterpret_cast<char*>(&fingerprint), sizeof fingerprint);
-  auto read_string = [&] {
-    std::uint32_t len = 0;
-    in.read(reinterpret_cast<char*>(&len), sizeof len);
-    if (!in || len > (1u << 20)) throw fail("truncated state file");
-    std::string out(len, '\0');
-    in.read(out.data(), len);
-    return out;
-  };
-  const std::string label = read_string();
-  read_string();  // the note, for a human reader
-  if (!in) throw fail("truncated state file");
+  const StateHeader header = read_rest_of_header(in, file);
+  const std::uint64_t n = header.elements, fingerprint = header.fingerprint;
+  const std::string& label = header.label;
   State& s = model.state();
   const std::uint64_t fp = model_fingerprint(model);
   if (n != s.size() || fingerprint != fp) {

@@ -312,14 +312,14 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   if (o.force && fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec))
     check_force_replaceable(result.folder, {"sweep.json"}, "sweep folder", o.experiment_file);
   // a finished point is kept only if it is the point this file gives now
-  // (an edited experiment would otherwise mix two experiments in a table)
-  // (comments, the Params' docs, the table and the plots may change)
+  // (an edited experiment would otherwise mix two experiments in a table;
+  // comments, the Params' docs, the table and the plots may change)
   if (!o.force)
-    for (double v : o.values) {
-      const fs::path dir = result.folder / "points" / point_name(o.variable, v);
+    for (std::size_t k = 0; k < o.values.size(); ++k) {
+      const fs::path dir = plan.point_dir(k);
       if (!finished_point(dir)) continue;
       auto overrides = o.overrides;
-      overrides[o.variable] = format_number(v);
+      overrides[o.variable] = format_number(o.values[k]);
       std::ifstream in(dir / "experiment.xml");
       std::stringstream was;
       was << in.rdbuf();
@@ -488,11 +488,10 @@ void run_points(std::vector<SweepPlan>& plans, int jobs, bool terminal) {
       waiting.clear();
       break;
     }
-    // with points waiting for a state, poll (a state appears while its
-    // point still runs its later steps); else block until a point ends
+    // polled, never blocking: a state a waiting point needs appears while
+    // its point still runs its later steps, and a signal that came after
+    // the check at the top must not wait for a point to end
     int status = 0;
-    // polled, never blocking: a signal that came after the check at the
-    // top would otherwise wait for a point to end
     const pid_t pid = waitpid(-1, &status, WNOHANG);
     if (pid < 0 && errno == EINTR) continue;  // a signal: seen at the top
     if (pid < 0) break;
