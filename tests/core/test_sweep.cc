@@ -378,16 +378,17 @@ TEST(Sweep, ARangeGivesTheValuesAskedFor) {
   EXPECT_FALSE(std::signbit(v[70]));
   EXPECT_EQ(format_number(v[80]), "0.1");
   EXPECT_EQ(format_number(v[0]), "-0.7");
-  v.clear();
-  parse_vary("force_tolerance=5e-13:2.5e-12:1e-12", name, v);
-  ASSERT_EQ(v.size(), 3u);
-  EXPECT_EQ(format_number(v[0]), "5e-13");
-  EXPECT_EQ(format_number(v[1]), "1.5e-12");
-  EXPECT_EQ(format_number(v[2]), "2.5e-12");
-  v.clear();
-  parse_vary("x=1e-14:3e-14:1e-14", name, v);
-  ASSERT_EQ(v.size(), 3u);
-  EXPECT_EQ(format_number(v[2]), "3e-14");
+  // the values of a range as the point folders name them
+  auto texts = [](const std::string& spec) {
+    std::string variable;
+    std::vector<double> values;
+    parse_vary(spec, variable, values);
+    std::vector<std::string> out;
+    for (double x : values) out.push_back(format_number(x));
+    return out;
+  };
+  EXPECT_EQ(texts("force_tolerance=5e-13:2.5e-12:1e-12"), (std::vector<std::string>{"5e-13", "1.5e-12", "2.5e-12"}));
+  EXPECT_EQ(texts("x=1e-14:3e-14:1e-14"), (std::vector<std::string>{"1e-14", "2e-14", "3e-14"}));
   v.clear();
   parse_vary("x=1e308:1.7e308:1e307", name, v);
   ASSERT_EQ(v.size(), 8u);
