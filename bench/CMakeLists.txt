@@ -35,3 +35,7 @@ target_link_libraries(bond_kernel_bench PRIVATE myodem_bench_kernels benchmark::
 
 add_executable(myodem_bench_step myodem_bench_step.cc)
 target_link_libraries(myodem_bench_step PRIVATE myodem_bench_kernels)
+
+# the shipped kernel against a write-once (CSR) layout (README.md, section 2)
+add_executable(layout_compare layout_compare.cc)
+target_link_libraries(layout_compare PRIVATE myodem_bench_kernels)
