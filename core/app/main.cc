@@ -76,6 +76,11 @@ int main(int argc, char** argv) {
   run->add_flag("--quiet", run_quiet, "no progress display");
   run->add_option("--threads,-t", run_threads, "threads inside the run (default 1; results are deterministic for a given count)")
       ->check(CLI::Range(1, 256));
+  std::size_t run_grain = myodem::kParallelGrain;
+  run->add_option("--parallel-grain", run_grain,
+                  "with --threads: a loop is shared between threads only if each gets at least this many bonds or "
+                  "elements (default " + std::to_string(myodem::kParallelGrain) + "; 0: share every loop)")
+      ->check(CLI::NonNegativeNumber);
   std::string run_initial_state;
   std::vector<std::string> run_save_state;
   run->add_option("--initial-state", run_initial_state,
@@ -232,6 +237,7 @@ int main(int argc, char** argv) {
       run_threads = cores;
     }
     options.threads = run_threads;
+    options.parallel_grain = run_grain;
     options.command_line = joined_command_line(argc, argv);
     options.overrides = parse_sets(run_sets);
     options.initial_state = run_initial_state;

@@ -118,6 +118,7 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
   for (const auto& p : experiment.params)
     params[p.name] = {{"value", p.value}, {"unit", p.unit}, {"set_on_command_line", p.overridden}};
   j["threads"] = record.threads;
+  if (record.threads_requested != record.threads) j["threads_requested"] = record.threads_requested;
   if (!options.initial_state.empty()) j["initial_state"] = fs::absolute(options.initial_state).lexically_normal().string();
   if (!options.save_state_after.empty()) j["save_state_after"] = options.save_state_after;
   if (record.mass_scaling_time_step > 0)

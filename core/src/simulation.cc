@@ -58,7 +58,8 @@ Simulation::Simulation(Experiment& experiment, RunOptions options)
       progress_(options_.progress, options_.terminal) {
   context_.run_dir = options_.run_dir;
   context_.threads = std::max(1, options_.threads);
-  record_.threads = context_.threads;
+  context_.parallel_grain = options_.parallel_grain;
+  record_.threads = record_.threads_requested = context_.threads;
   // the host's own quantities
   model_.publish({"time", "s", "simulated time", [this] { return context_.time; }});
   model_.publish({"step", "1", "time steps done", [this] { return static_cast<double>(context_.step); }});
@@ -108,6 +109,21 @@ void Simulation::finish_plugins(const std::vector<std::size_t>& which) {
     auto& instance = *experiment_.instances[index];
     if (instance.initialised) instance.plugin->finish(context_);
   }
+}
+
+void Simulation::settle_threads() {
+  const int requested = context_.threads;
+  const std::size_t grain = options_.parallel_grain;
+  if (requested <= 1 || grain == 0) return;
+  const std::size_t elements = model_.element_count();
+  if (elements >= 2 * grain) return;  // each loop decides (Context::threads_for)
+  const int used = 1;
+  context_.threads = used;
+  record_.threads = used;
+  std::fprintf(stderr,
+                 "myodem: --threads %d: the model has %zu elements, too few to share between threads (at least %zu "
+                 "a thread, --parallel-grain); running on %d\n",
+                 requested, elements, grain, used);
 }
 
 void Simulation::run_build_step(std::size_t index) {
@@ -321,7 +337,7 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
   for (n = 0; n < nsteps; ++n) {
     StepTimer timer(record_, (context_.step % sample_every) == 0, sample_every);
     evaluate_forces(lists, timer);
-    integrate_symplectic_euler(s, dt, step.damping, context_.threads);
+    integrate_symplectic_euler(s, dt, step.damping, context_.threads_for(s.size()));
     ++context_.step;
     // exact step ends, no drift from summing dt
     context_.time = t_start + step.duration * (static_cast<double>(n + 1) / static_cast<double>(nsteps));
@@ -411,7 +427,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
   // reads the forces its own springs wrote; partial results combined in
   // task order (the same bits for a given thread count; one task is the
   // plain serial loop)
-  const std::size_t tasks = context_.threads > 1 && n >= 4096 ? static_cast<std::size_t>(context_.threads) : 1;
+  const std::size_t tasks = static_cast<std::size_t>(context_.threads_for(n));
   std::vector<std::size_t> task_begin(tasks + 1, free_elements.size());
   for (std::size_t t = 0; t < tasks; ++t)
     task_begin[t] = static_cast<std::size_t>(
@@ -477,7 +493,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
                        level, it, largest, static_cast<long long>(worst), s.px[worst], s.py[worst], s.pz[worst],
                        damping, static_cast<unsigned long long>(contacts_.refreshes()));
         }
-        integrate_symplectic_euler(s, kStep, damping, context_.threads);
+        integrate_symplectic_euler(s, kStep, damping, context_.threads_for(n));
         timer.lap(HostPhase::kIntegrate);
         ++iterations;
         ++context_.step;
@@ -572,7 +588,8 @@ void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
   stop_if_signalled();  // every time step and relaxation or Newton iteration
   timer.call(lists.begin, lists.begin_rows, context_, &Plugin::begin_step);
   timer.lap(HostPhase::kBeginStep);
-  clear_forces(model_.state(), context_.threads);
+  // three stores an element: worth a second thread only for a very large model
+  clear_forces(model_.state(), context_.threads_for(model_.element_count() / 16));
   timer.lap(HostPhase::kClearForces);
   contacts_.update(model_);
   timer.lap(HostPhase::kContacts);
@@ -819,9 +836,13 @@ const RunRecord& Simulation::run() {
   write_run_json();
   std::size_t current = 0;
   try {
-    bool state_loaded = false;
+    bool state_loaded = false, threads_settled = false;
     for (current = 0; current < experiment_.steps.size(); ++current) {
       const StepSpec& step = experiment_.steps[current];
+      if (step.timed && !threads_settled) {
+        settle_threads();
+        threads_settled = true;
+      }
       if (step.timed && !state_loaded && !options_.initial_state.empty()) {
         // after the build steps, before any plugin of a time step starts
         read_state_file(options_.initial_state, model_);

@@ -82,7 +82,8 @@ struct RunRecord {
   std::size_t contact_candidates = 0;
   std::size_t contact_memory_bytes = 0;
   std::size_t elements = 0, bonds = 0;
-  int threads = 1;
+  int threads = 1;            // threads the run used
+  int threads_requested = 1;  // --threads (after the cap at the cores)
   double mass_scaling_time_step = 0;  // s, 0: none
   std::size_t mass_scaled_elements = 0;
   double mass_added_fraction = 0;     // added mass / physical mass
@@ -90,12 +91,20 @@ struct RunRecord {
   std::vector<std::string> outputs;  // files written in the run folder
 };
 
+// the default of RunOptions::parallel_grain (bench/README.md, "Threads
+// inside a run": where a second thread starts to pay)
+inline constexpr std::size_t kParallelGrain = 4096;
+
 struct RunOptions {
   std::filesystem::path run_dir;  // must exist; experiment.xml, run.json go here
   std::FILE* progress = stdout;   // null: silent
   bool terminal = false;          // live progress line
   bool profile = false;           // time every step's phases (else 1 in 64)
   int threads = 1;                // threads inside the run (kernels, integrator)
+  // Context::parallel_grain: the least work (bonds, elements) a loop gives
+  // a thread; a model of fewer than 2 x this elements runs on one thread
+  // (0: every loop on `threads`, for the tests of the threaded kernels)
+  std::size_t parallel_grain = kParallelGrain;
   std::string command_line;
   std::map<std::string, std::string> overrides;
   // start the first time step from this state file (state_file.h) instead
@@ -129,6 +138,9 @@ class Simulation {
   };
   void run_build_step(std::size_t index);
   void run_time_step(std::size_t index);
+  // fewer threads for a small model (RunOptions::min_elements_per_thread),
+  // once the model is built and before any plugin of a time step starts
+  void settle_threads();
   PhaseLists prepare_step(const StepSpec& step);
   void run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   void run_relaxation(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);

@@ -94,7 +94,7 @@ class ActiveFiberLaw final : public myodem::Plugin {
     record_->critical_elongation.resize(family.rest_length.size());
     for (std::size_t b = 0; b < family.rest_length.size(); ++b)
       record_->critical_elongation[b] = config_.lc_ratio * family.rest_length[b];
-    threads_ = ctx.threads;
+    threads_ = ctx.threads_for(family.rest_length.size());
     if (threads_ > 1) split_by_element_ranges(model.state().size());
 
     // the activation: a constant or a quantity published earlier

@@ -143,14 +143,15 @@ class BondSpring final : public myodem::Plugin {
             config_.damping_ratio * 2.0 * std::sqrt(k * reduced_mass);
       }
     }
+    // a small family (the MTJ's few thousand springs) stays on one thread
+    threads_ = ctx.threads_for(bonds_->size());
     if (bonds_->damping.empty()) {
       bonds_->packed.build(model.element_count(), bonds_->first, bonds_->second, bonds_->rest_length,
-                           bonds_->stiffness, bonds_->compression_ratio, ctx.threads);
+                           bonds_->stiffness, bonds_->compression_ratio, threads_);
       bonds_->use_packed = true;
-    } else if (ctx.threads > 1) {
-      partition(*bonds_, model.element_count(), ctx.threads);
+    } else if (threads_ > 1) {
+      partition(*bonds_, model.element_count(), threads_);
     }
-    threads_ = ctx.threads;
     bonds_->active = true;
 
     // energy and strain, computed on demand

@@ -142,7 +142,7 @@ class SphereContact final : public myodem::Plugin {
     ContactData& data = *data_;
     data.state = &s;
     data.contacts = &ctx.contacts;
-    threads_ = ctx.threads;
+    threads_ = ctx.threads_for(s.size());
 
     // the elements that feel contacts, and their mean radius
     double radius_sum = 0.0;
@@ -204,7 +204,7 @@ class SphereContact final : public myodem::Plugin {
     // (the ranges of the host's loops and of BondSpring) and writes only
     // those ends: each task scans the whole list, computes its own pairs
     const std::size_t n = s.size();
-    const std::size_t tasks = threads_ > 1 && n >= 4096 ? static_cast<std::size_t>(threads_) : 1;
+    const std::size_t tasks = static_cast<std::size_t>(threads_);
     active_per_task_.assign(tasks, 0);
     myodem::run_tasks(threads_, tasks, [&](std::size_t t) {
       const Index begin = static_cast<Index>(t * n / tasks), end = static_cast<Index>((t + 1) * n / tasks);

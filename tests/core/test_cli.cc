@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "contacts.h"
 #include "test_support.h"
 
 namespace myodem {
@@ -87,7 +88,9 @@ TEST(Cli, AnInterruptedRunSaysSoInItsRunJson) {
   EXPECT_NE(test::read_text(log).find("what was written so far is kept in"), std::string::npos);
 }
 
-// More threads than cores are capped at the cores, and said so
+// More threads than cores are capped at the cores, and said so; and a
+// model too small to share (the single fiber: 4 elements) runs on one
+// thread, also said so, run.json recording both counts
 TEST(Cli, ThreadsAreCappedAtTheCores) {
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   if (cores >= 256) GTEST_SKIP() << "a machine of 256 cores or more";
@@ -100,7 +103,58 @@ TEST(Cli, ThreadsAreCappedAtTheCores) {
       << output;
   EXPECT_NE(output.find("--threads 256: this machine has " + std::to_string(cores) + " cores; using"), std::string::npos)
       << output;
-  EXPECT_EQ(nlohmann::json::parse(test::read_text(tmp / "r" / "run.json"))["threads"], cores);
+  const auto json = nlohmann::json::parse(test::read_text(tmp / "r" / "run.json"));
+  EXPECT_EQ(json["threads"], 1);
+  if (cores > 1) {
+    EXPECT_EQ(json["threads_requested"], cores);
+    EXPECT_NE(output.find("the model has 4 elements, too few to share between threads (at least 4096 a thread, "
+                          "--parallel-grain); running on 1"),
+              std::string::npos)
+        << output;
+  }
+}
+
+// A model of at least 2 x --parallel-grain elements keeps its threads (no
+// note, no threads_requested); a smaller grain lets a smaller model share
+TEST(Cli, ThreadsAreKeptForAModelLargeEnoughToShare) {
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  if (cores < 2) GTEST_SKIP() << "one core";
+  test::TempDir tmp("threads_kept");
+  const std::string lattice = "run '" + test::scenario("bench_lattice.xml").string() + "' --set steps=3 --quiet -t 2 ";
+  std::string output;
+  ASSERT_EQ(test::run_myodem(lattice + "--out '" + (tmp / "big").string() + "'", &output), 0) << output;
+  EXPECT_EQ(output.find("too few to share"), std::string::npos) << output;
+  auto json = nlohmann::json::parse(test::read_text(tmp / "big" / "run.json"));
+  EXPECT_EQ(json["threads"], 2);
+  EXPECT_FALSE(json.contains("threads_requested"));
+  // 1,000 elements: one thread by default, two with a grain of 100
+  const std::string small = lattice + "--set nx=10 --set ny=10 --set nz=10 ";
+  ASSERT_EQ(test::run_myodem(small + "--out '" + (tmp / "small").string() + "'", &output), 0) << output;
+  EXPECT_NE(output.find("the model has 1000 elements"), std::string::npos) << output;
+  EXPECT_EQ(nlohmann::json::parse(test::read_text(tmp / "small" / "run.json"))["threads"], 1);
+  ASSERT_EQ(test::run_myodem(small + "--parallel-grain 100 --out '" + (tmp / "grain").string() + "'", &output), 0)
+      << output;
+  EXPECT_EQ(output.find("too few to share"), std::string::npos) << output;
+  EXPECT_EQ(nlohmann::json::parse(test::read_text(tmp / "grain" / "run.json"))["threads"], 2);
+}
+
+// Context::threads_for: the threads a loop of so many items gets
+TEST(Cli, ThreadsForALoopFollowTheGrain) {
+  OdeContacts contacts;
+  Model model;
+  Context ctx{model, contacts};
+  ctx.threads = 2;
+  ctx.parallel_grain = 4096;
+  EXPECT_EQ(ctx.threads_for(0), 1);
+  EXPECT_EQ(ctx.threads_for(8191), 1);
+  EXPECT_EQ(ctx.threads_for(8192), 2);
+  EXPECT_EQ(ctx.threads_for(1000000), 2);
+  ctx.threads = 3;
+  EXPECT_EQ(ctx.threads_for(3 * 4096 - 1), 2);
+  ctx.parallel_grain = 0;
+  EXPECT_EQ(ctx.threads_for(1), 3);
+  ctx.threads = 1;
+  EXPECT_EQ(ctx.threads_for(1000000), 1);
 }
 
 TEST(Cli, PluginsListsEveryBuiltinWithASummary) {

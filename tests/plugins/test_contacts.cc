@@ -142,7 +142,7 @@ TEST(SphereContact, PenaltyForceIsStiffnessTimesOverlap) {
   EXPECT_NEAR(model.quantity("contact.elastic_energy").value(), 0.5 * 500 * overlap * overlap, 1e-15);
 }
 
-// With threads (above 4,096 elements) each task computes the pairs with an
+// With threads each task computes the pairs with an
 // end in its element range and writes only those ends: every element's
 // force is the very bits of one thread, and the overlapping pairs are
 // counted once. 6,000 spheres at random in a box, thousands overlapping.
@@ -173,6 +173,7 @@ TEST(SphereContact, ThreadsGiveTheOneThreadBits) {
     ASSERT_NE(contact, nullptr);
     Context ctx{model, contacts};
     ctx.threads = threads;
+    ctx.parallel_grain = 0;  // every loop on the 3 threads
     contact->plugin->init(ctx);
     contacts.refresh(model);
     std::fill(s.fx.begin(), s.fx.end(), 0.0);

@@ -64,6 +64,7 @@ Run run_experiment(const fs::path& file, const std::map<std::string, std::string
   options.run_dir = run_dir;
   options.progress = nullptr;
   options.threads = threads;
+  options.parallel_grain = 0;  // the tests of the threaded kernels use small models
   run.simulation = std::make_unique<Simulation>(*run.experiment, options);
   run.simulation->run();
   return run;

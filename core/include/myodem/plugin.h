@@ -94,6 +94,21 @@ struct Context {
   // Threads a plugin may use inside one phase (myodem run --threads N).
   // Known from init() on; use run_tasks() to spread work over them.
   int threads = 1;
+  // The least work a thread should get: a loop of `items` bonds, elements
+  // or pairs is split over threads only if each gets at least this many
+  // (myodem run --parallel-grain; 0: split every loop, for tests). Handing
+  // a loop to a second thread and back costs microseconds (the cache lines
+  // it reads and writes move between the cores), more than the few
+  // thousand items it would save (bench/README.md, "Threads inside a run").
+  std::size_t parallel_grain = 4096;
+
+  // Threads worth a loop of `items`: `threads`, or fewer so that each gets
+  // at least `parallel_grain` items (at least 1). Decide it in init().
+  int threads_for(std::size_t items) const {
+    if (threads <= 1 || parallel_grain == 0) return threads < 1 ? 1 : threads;
+    const std::size_t fit = items / parallel_grain;
+    return fit < 1 ? 1 : (fit < static_cast<std::size_t>(threads) ? static_cast<int>(fit) : threads);
+  }
 };
 
 // Runs task(0) .. task(tasks - 1), each once, on up to `threads` threads
