@@ -244,6 +244,7 @@ struct Reader {
     v.text = text;
     v.given = given;
     v.line = line;
+    v.type = spec.type;
     auto number = [&]() {
       try {
         return evaluate_number(text);
@@ -572,10 +573,20 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       reader.fail(line, name, e.param(), e.what());
     } catch (const Error& e) {
       reader.fail(line, name, "", e.what());
+    } catch (const std::exception& e) {
+      reader.fail(line, name, "", std::string("the plugin's constructor failed: ") + e.what());
+    } catch (...) {
+      reader.fail(line, name, "", "the plugin's constructor failed (an exception that is not a std::exception)");
     }
     if (!instance->plugin) reader.fail(line, name, "", "the plugin's factory returned nothing");
     DeclCollector collector(declared, order, line, name);
-    instance->plugin->declare(collector);
+    try {
+      instance->plugin->declare(collector);
+    } catch (const Error&) {
+      throw;
+    } catch (const std::exception& e) {
+      reader.fail(line, name, "", std::string("the plugin's declare() failed: ") + e.what());
+    }
     for (const auto& spec : descriptor->params) {
       const ParamValue& v = values[spec.name];
       switch (spec.type) {

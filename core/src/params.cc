@@ -110,11 +110,41 @@ const ParamValue& Params::get(const std::string& name) const {
   return it->second;
 }
 
-double Params::real(const std::string& name) const { return get(name).real; }
-long long Params::integer(const std::string& name) const {
-  return get(name).integer;
+namespace {
+// the plugin read a parameter with an accessor of another type: a bug in
+// the plugin, not in the XML
+[[noreturn]] void wrong_accessor(const std::string& element, const std::string& name, const ParamValue& v,
+                                 const char* accessor, const char* use) {
+  throw Error("internal: plugin <" + element + "> reads parameter '" + name + "', declared " + to_string(v.type) +
+              ", with " + accessor + "; use " + use);
 }
-bool Params::flag(const std::string& name) const { return get(name).integer != 0; }
+}  // namespace
+
+double Params::real(const std::string& name) const {
+  const ParamValue& v = get(name);
+  switch (v.type) {
+    case ParamType::Real:
+    case ParamType::Integer:
+    case ParamType::Bool:
+      return v.real;
+    case ParamType::QuantityName:
+      if (v.is_number) return v.real;
+      throw Error("internal: plugin <" + element_ + "> reads parameter '" + name + "' with real(), but it names " +
+                  "the quantity '" + v.text + "'; check is_number() first");
+    default:
+      wrong_accessor(element_, name, v, "real()", "text()");
+  }
+}
+long long Params::integer(const std::string& name) const {
+  const ParamValue& v = get(name);
+  if (v.type == ParamType::Integer || v.type == ParamType::Bool) return v.integer;
+  wrong_accessor(element_, name, v, "integer()", v.type == ParamType::Real ? "real()" : "text()");
+}
+bool Params::flag(const std::string& name) const {
+  const ParamValue& v = get(name);
+  if (v.type == ParamType::Bool) return v.integer != 0;
+  wrong_accessor(element_, name, v, "flag()", v.type == ParamType::Real ? "real()" : "integer() or text()");
+}
 const std::string& Params::text(const std::string& name) const {
   return get(name).text;
 }

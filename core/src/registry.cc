@@ -78,11 +78,24 @@ void PluginRegistry::load_library(const fs::path& file) {
   // the library stays loaded for the life of the process: descriptors hold
   // function pointers into it
   current_library_ = file.string();
+  const std::size_t before = descriptors_.size();
+  auto undo = [&] {
+    // none of the library's plugins stays registered
+    descriptors_.resize(before);
+    current_library_.clear();
+  };
   try {
     info->register_plugins(this);
-  } catch (...) {
-    current_library_.clear();
+  } catch (const Error&) {
+    undo();
     throw;
+  } catch (const std::exception& e) {
+    undo();
+    throw Error("plugin library " + file.string() + ": its registration function failed: " + e.what());
+  } catch (...) {
+    undo();
+    throw Error("plugin library " + file.string() +
+                ": its registration function failed (an exception that is not a std::exception)");
   }
   current_library_.clear();
   loaded_.insert(canonical);

@@ -39,6 +39,22 @@ const char* host_phase_name(HostPhase phase) {
   return "?";
 }
 
+// Calls f(); an exception from it (a plugin's) becomes an Error whose
+// message starts with `where` ("file:line: <Element>: "), whatever its
+// type, so the run ends as "failed" with it; an interruption passes as it is.
+template <class F>
+void guarded(const std::string& where, F&& f) {
+  try {
+    f();
+  } catch (const Interrupted&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw Error(where + e.what());
+  } catch (...) {
+    throw Error(where + "an exception that is not a std::exception");
+  }
+}
+
 const char* phase_name(Phase phase) {
   switch (phase) {
     case kBuild: return "build";
@@ -99,15 +115,19 @@ void Simulation::record_step_end(StepRecord& rec) {
   rec.end_time = context_.time;
   for (const auto& name : model_.quantity_names()) {
     const Quantity& q = model_.quantity(name);
-    rec.quantities[name] = q.value();
+    guarded("quantity '" + name + "': ", [&] { rec.quantities[name] = q.value(); });
     record_.quantity_units[name] = q.unit;
   }
+}
+
+std::string Simulation::where(const PluginInstance& instance) const {
+  return experiment_.file.string() + ":" + std::to_string(instance.line) + ": <" + instance.name() + ">: ";
 }
 
 void Simulation::finish_plugins(const std::vector<std::size_t>& which) {
   for (std::size_t index : which) {
     auto& instance = *experiment_.instances[index];
-    if (instance.initialised) instance.plugin->finish(context_);
+    if (instance.initialised) guarded(where(instance), [&] { instance.plugin->finish(context_); });
   }
 }
 
@@ -135,12 +155,7 @@ void Simulation::run_build_step(std::size_t index) {
   const auto t0 = Clock::now();
   for (std::size_t i : step.active) {
     auto& instance = *experiment_.instances[i];
-    try {
-      instance.plugin->build(context_);
-    } catch (const Error& e) {
-      throw Error(experiment_.file.string() + ":" + std::to_string(instance.line) + ": <" + instance.name() +
-                  ">: " + e.what());
-    }
+    guarded(where(instance), [&] { instance.plugin->build(context_); });
   }
   record_.phase_seconds[static_cast<int>(HostPhase::kBuild)] += std::chrono::duration<double>(Clock::now() - t0).count();
   rec.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -227,12 +242,7 @@ Simulation::PhaseLists Simulation::prepare_step(const StepSpec& step) {
     auto& instance = *experiment_.instances[i];
     if (!instance.initialised) {
       const auto t0 = Clock::now();
-      try {
-        instance.plugin->init(context_);
-      } catch (const Error& e) {
-        throw Error(experiment_.file.string() + ":" + std::to_string(instance.line) + ": <" + instance.name() +
-                    ">: " + e.what());
-      }
+      guarded(where(instance), [&] { instance.plugin->init(context_); });
       instance.initialised = true;
       seconds[static_cast<int>(HostPhase::kInit)] += std::chrono::duration<double>(Clock::now() - t0).count();
     }
@@ -252,7 +262,7 @@ Simulation::PhaseLists Simulation::prepare_step(const StepSpec& step) {
       auto& all = record_.plugin_seconds;
       auto row = std::find_if(all.begin(), all.end(),
                               [&](const RunRecord::PluginSeconds& r) { return r.phase == phase && r.plugin == label; });
-      if (row == all.end()) row = all.insert(all.end(), {phase, label, 0.0});
+      if (row == all.end()) row = all.insert(all.end(), {phase, label, 0.0, where(instance)});
       rows.push_back(static_cast<std::size_t>(row - all.begin()));
     };
     add(kBeginStep, HostPhase::kBeginStep, lists.begin, lists.begin_rows);
@@ -387,7 +397,9 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
     std::fill(k_fallback.begin(), k_fallback.end(), 0.0);
     for (std::size_t p : step.active) {
       Plugin* plugin = experiment_.instances[p]->plugin.get();
-      if (!plugin->add_tangent(context_, bound)) plugin->add_stiffness(model_, k_fallback);
+      guarded(where(*experiment_.instances[p]), [&] {
+        if (!plugin->add_tangent(context_, bound)) plugin->add_stiffness(model_, k_fallback);
+      });
     }
     for (std::size_t i = 0; i < n; ++i) bound.add_spring_bound(static_cast<Index>(i), k_fallback[i]);
     const auto& row = bound.row_sum();
@@ -545,7 +557,8 @@ void Simulation::end_level(const PhaseLists& lists, int level) {
   std::fill(s.vx.begin(), s.vx.end(), 0.0);
   std::fill(s.vy.begin(), s.vy.end(), 0.0);
   std::fill(s.vz.begin(), s.vz.end(), 0.0);
-  for (Plugin* p : lists.end) p->end_of_step(context_);
+  StepTimer untimed(record_, false, 1.0);
+  untimed.call(lists.end, lists.end_rows, context_, &Plugin::end_of_step);
   progress_.level_done(static_cast<std::uint64_t>(level), context_.time);
 }
 
@@ -570,17 +583,22 @@ void Simulation::StepTimer::lap(HostPhase phase) {
 template <class Method>
 void Simulation::StepTimer::call(const std::vector<Plugin*>& list, const std::vector<std::size_t>& rows, Context& ctx,
                                  Method method) {
-  if (!timed_) {
-    for (Plugin* p : list) (p->*method)(ctx);
-    return;
-  }
-  // each plugin on its own clock (the phase's total stays the lap)
-  auto t = Clock::now();
-  for (std::size_t k = 0; k < list.size(); ++k) {
-    (list[k]->*method)(ctx);
-    const auto now = Clock::now();
-    record_.plugin_seconds[rows[k]].seconds += std::chrono::duration<double>(now - t).count() * weight_;
-    t = now;
+  std::size_t k = 0;  // the plugin being called, named if it throws (a try costs nothing until then)
+  try {
+    if (!timed_) {
+      for (; k < list.size(); ++k) (list[k]->*method)(ctx);
+      return;
+    }
+    // each plugin on its own clock (the phase's total stays the lap)
+    auto t = Clock::now();
+    for (; k < list.size(); ++k) {
+      (list[k]->*method)(ctx);
+      const auto now = Clock::now();
+      record_.plugin_seconds[rows[k]].seconds += std::chrono::duration<double>(now - t).count() * weight_;
+      t = now;
+    }
+  } catch (...) {
+    guarded(record_.plugin_seconds[rows[k]].where, [] { throw; });
   }
 }
 
@@ -860,11 +878,24 @@ const RunRecord& Simulation::run() {
       write_run_json();
     }
     record_.status = "completed";
-  } catch (const Error& e) {
-    const auto* interrupted = dynamic_cast<const Interrupted*>(&e);
+  } catch (...) {
+    // a myodem::Error (the plugins' own errors carry their element), or
+    // anything else from the host: the run fails with its message either way
+    const Interrupted* interrupted = nullptr;
+    try {
+      throw;
+    } catch (const Interrupted& e) {
+      interrupted = &e;
+      record_.message = e.what();
+    } catch (const Error& e) {
+      record_.message = e.what();
+    } catch (const std::exception& e) {
+      record_.message = std::string("internal error: ") + e.what();
+    } catch (...) {
+      record_.message = "internal error: an exception that is not a std::exception";
+    }
     record_.status = interrupted ? "interrupted" : "failed";
     record_.signal = interrupted ? interrupted->signal() : 0;
-    record_.message = e.what();
     if (interrupted && current < experiment_.steps.size())
       record_.message += " in step '" + experiment_.steps[current].label + "' at t = " + format_number(context_.time) +
                          " s (time step " + std::to_string(context_.step) + ")";
@@ -875,7 +906,7 @@ const RunRecord& Simulation::run() {
     for (std::size_t s = current; s < experiment_.steps.size(); ++s) {
       try {
         finish_plugins(experiment_.steps[s].finishing);
-      } catch (const Error&) {
+      } catch (const std::exception&) {
       }
     }
   }

@@ -73,6 +73,7 @@ struct RunRecord {
     HostPhase phase;
     std::string plugin;
     double seconds = 0;
+    std::string where;  // "file:line: <Element>: ", for the messages of its exceptions
   };
   std::vector<PluginSeconds> plugin_seconds;
   int timing_sample_every = 1;  // phases were timed on 1 step in this many
@@ -138,9 +139,11 @@ class Simulation {
   };
   void run_build_step(std::size_t index);
   void run_time_step(std::size_t index);
-  // fewer threads for a small model (RunOptions::min_elements_per_thread),
+  // fewer threads for a small model (RunOptions::parallel_grain),
   // once the model is built and before any plugin of a time step starts
   void settle_threads();
+  // "file:line: <Element>: ", the start of the messages of its errors
+  std::string where(const PluginInstance& instance) const;
   PhaseLists prepare_step(const StepSpec& step);
   void run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   void run_relaxation(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);

@@ -10,6 +10,8 @@
 #include <optional>
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "test_support.h"
 
 namespace myodem {
@@ -264,6 +266,99 @@ TEST(PluginLoading, EnvironmentPluginPathLoadsAGoodPlugin) {
   EXPECT_NO_THROW(registry.load_folder(kRoot / "good", true));
   EXPECT_EQ(registry.loaded_files().size(), files);
   EXPECT_EQ(registry.all().size(), plugins);
+}
+
+// A plugin that throws while the run goes on: whatever it throws (a
+// myodem::Error, a std::exception, an int, an Error from inside run_tasks
+// on 2 threads, or in init), the run ends "failed" with exit 1, its message
+// starting with the file, line and element of the plugin, in the output and
+// in run.json, and the sensor's rows written so far kept.
+TEST(PluginFailures, AThrowingPluginFailsTheRunNamingItsElement) {
+  ScopedEnv env("MYODEM_PLUGIN_PATH", (kRoot / "throwing").string());
+  test::TempDir tmp("throwing");
+  struct Case {
+    const char* attributes;
+    const char* options;
+    const char* message;
+  };
+  const Case cases[] = {
+      {R"(at_step="30" kind="error")", "", "deliberate failure at step 3"},
+      {R"(at_step="30" kind="std")", "", "deliberate failure at step 3"},
+      {R"(at_step="30" kind="other")", "", "an exception that is not a std::exception"},
+      {R"(at_step="30" kind="task")", "-t 2 --parallel-grain 0", "deliberate failure in task 0"},
+      {R"(kind="std" phase="init")", "", "deliberate failure at step 1"},
+  };
+  int n = 0;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.attributes);
+    const fs::path file = tmp / ("case" + std::to_string(n) + ".xml");
+    test::write_text(file, std::string(R"(<Experiment format="1" name="throwing">
+  <Step label="build"><BuildFiber element_radius="1e-3" fiber_length="0.01"/></Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <ForceSensor file="force.csv" quantities="time" every="10"/>
+  <Throwing )") + c.attributes + R"(/>
+  <Step label="run" duration="1e-3" time_step="1e-5"/>
+</Experiment>
+)");
+    const fs::path out = tmp / ("run" + std::to_string(n++));
+    std::string output;
+    EXPECT_EQ(test::run_myodem("run '" + file.string() + "' --quiet " + c.options + " --out '" + out.string() + "'",
+                               &output),
+              1)
+        << output;
+    const std::string where = file.string() + ":5: <Throwing>: ";
+    EXPECT_TRUE(has(output, where)) << output;
+    EXPECT_TRUE(has(output, c.message)) << output;
+    const auto json = nlohmann::json::parse(test::read_text(out / "run.json"));
+    EXPECT_EQ(json["status"], "failed");
+    EXPECT_EQ(json["message"].get<std::string>().rfind(where, 0), 0u) << json["message"];
+    EXPECT_TRUE(has(json["message"].get<std::string>(), c.message)) << json["message"];
+    if (std::string(c.attributes).find("at_step") != std::string::npos)
+      EXPECT_TRUE(has(test::read_text(out / "force.csv"), "0.0002")) << "the rows before the failure are kept";
+  }
+}
+
+// A plugin's constructor that throws a std::exception, or reads a parameter
+// with the accessor of another type, is refused like bad input: exit 2,
+// the file, line and element named, no run folder
+TEST(PluginFailures, AConstructorThatThrowsOrMisreadsIsRefusedWithItsElement) {
+  ScopedEnv env("MYODEM_PLUGIN_PATH", (kRoot / "throwing").string());
+  test::TempDir tmp("throwing_ctor");
+  const std::pair<const char*, const char*> cases[] = {
+      {R"(kind="std" phase="constructor")", "the plugin's constructor failed: deliberate failure at step 0"},
+      {R"(kind="misread")", "reads parameter 'kind', declared choice, with real(); use text()"},
+  };
+  int n = 0;
+  for (const auto& [attributes, message] : cases) {
+    SCOPED_TRACE(attributes);
+    const fs::path file = tmp / ("case" + std::to_string(n) + ".xml");
+    test::write_text(file, std::string(R"(<Experiment format="1" name="throwing">
+  <Step label="build"><BuildFiber element_radius="1e-3" fiber_length="0.01"/></Step>
+  <Throwing )") + attributes + R"(/>
+  <Step label="run" duration="1e-3" time_step="1e-5"/>
+</Experiment>
+)");
+    const fs::path out = tmp / ("run" + std::to_string(n++));
+    std::string output;
+    EXPECT_EQ(test::run_myodem("run '" + file.string() + "' --quiet --out '" + out.string() + "'", &output), 2)
+        << output;
+    EXPECT_TRUE(has(output, file.string() + ":3: <Throwing>")) << output;
+    EXPECT_TRUE(has(output, message)) << output;
+    EXPECT_FALSE(fs::exists(out));
+  }
+}
+
+// A library whose registration function throws: every command refuses it
+// (exit 2) naming the library, and none of its plugins is registered
+TEST(PluginFailures, ARegistrationThatThrowsIsRefusedNamingTheLibrary) {
+  ScopedEnv env("MYODEM_PLUGIN_PATH", (kRoot / "throwing_registration").string());
+  std::string output;
+  EXPECT_EQ(test::run_myodem("plugins", &output), 2) << output;
+  EXPECT_TRUE(has(output, "throwing_registration.so: its registration function failed: deliberate failure in registration"))
+      << output;
+  PluginRegistry registry;
+  EXPECT_THROW(registry.load_library(kRoot / "throwing_registration" / "throwing_registration.so"), Error);
+  EXPECT_TRUE(registry.all().empty());
 }
 
 }  // namespace

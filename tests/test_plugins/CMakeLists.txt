@@ -30,7 +30,14 @@ myodem_test_plugin(myodem_test_plugin_duplicate duplicate duplicate_bondspring S
 myodem_test_plugin(myodem_test_plugin_unresolved unresolved unresolved SOURCES unresolved.cc SDK)
 target_link_options(myodem_test_plugin_unresolved PRIVATE -Wl,--unresolved-symbols=ignore-all)
 
+# throws in init or in the force phase (an Error, a std::exception, an int, in run_tasks)
+myodem_test_plugin(myodem_test_plugin_throwing throwing Throwing SOURCES throwing.cc SDK)
+# its registration function throws
+myodem_test_plugin(myodem_test_plugin_throwing_registration throwing_registration throwing_registration
+                   SOURCES throwing_registration.cc SDK)
+
 add_custom_target(myodem_test_plugins DEPENDS
   myodem_test_plugin_good myodem_test_plugin_no_entry myodem_test_plugin_abi
-  myodem_test_plugin_duplicate myodem_test_plugin_unresolved)
+  myodem_test_plugin_duplicate myodem_test_plugin_unresolved myodem_test_plugin_throwing
+  myodem_test_plugin_throwing_registration)
 set(MYODEM_TEST_PLUGIN_ROOT ${MYODEM_TEST_PLUGIN_ROOT} PARENT_SCOPE)

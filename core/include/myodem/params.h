@@ -75,6 +75,7 @@ struct ParamValue {
   bool is_number = false;
   bool given = false;    // written in the XML (false: the default)
   int line = 0;          // XML line of the element
+  ParamType type = ParamType::String;  // its ParamSpec's (the accessors check it)
 };
 
 // The parameters of one plugin instance, already type-checked by the host.
@@ -84,6 +85,10 @@ class Params {
   Params(std::string element, std::map<std::string, ParamValue> values)
       : element_(std::move(element)), values_(std::move(values)) {}
 
+  // Each accessor throws an internal error naming the plugin and the
+  // parameter when the table declares another type: real() reads a Real,
+  // an Integer, a Bool or a QuantityName holding a number (is_number());
+  // integer() an Integer or a Bool; flag() a Bool; text() any.
   double real(const std::string& name) const;
   long long integer(const std::string& name) const;
   bool flag(const std::string& name) const;

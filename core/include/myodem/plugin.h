@@ -114,6 +114,8 @@ struct Context {
 // Runs task(0) .. task(tasks - 1), each once, on up to `threads` threads
 // (OpenMP in the host), and returns when all are done. Tasks must not write
 // to the same memory. With threads <= 1 they run in order on this thread.
+// A task may throw: the other tasks still run to their end, and the
+// exception of the first task (in task order) that threw is rethrown.
 void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task);
 
 // The same for any callable: with threads <= 1 or one task it calls `task`

@@ -10,7 +10,7 @@
 #define MYODEM_VERSION_PATCH 0
 #define MYODEM_VERSION_STRING "0.1.0"
 
-#define MYODEM_SDK_ABI_VERSION 3
+#define MYODEM_SDK_ABI_VERSION 4
 
 namespace myodem {
 inline constexpr int kSdkAbiVersion = MYODEM_SDK_ABI_VERSION;

@@ -1,0 +1,64 @@
+// Throwing: a test plugin that throws, for the host's handling of a
+// plugin's failure: in its constructor, in init, or in the force phase from
+// time step `at_step` on. `kind` is what it throws: a myodem::Error, a
+// std::runtime_error, an int, a myodem::Error from inside run_tasks (on
+// every task), or the error of reading its `kind` with real() ("misread").
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "myodem/plugin.h"
+
+namespace {
+
+class Throwing final : public myodem::Plugin {
+ public:
+  explicit Throwing(const myodem::Params& p)
+      : at_step_(p.integer("at_step")), kind_(p.text("kind")), in_init_(p.text("phase") == "init") {
+    if (p.text("phase") == "constructor") fail(0);
+    if (kind_ == "misread") (void)p.real("kind");
+  }
+
+  void init(myodem::Context&) override {
+    if (in_init_) fail(1);
+  }
+
+  void force(myodem::Context& ctx) override {
+    if (ctx.step < static_cast<std::uint64_t>(at_step_)) return;
+    if (kind_ == "task") {
+      myodem::run_tasks(ctx.threads, 4, [&](std::size_t t) {
+        throw myodem::Error("Throwing: deliberate failure in task " + std::to_string(t));
+      });
+    }
+    fail(ctx.step);
+  }
+
+ private:
+  void fail(std::uint64_t step) const {
+    const std::string what = "deliberate failure at step " + std::to_string(step);
+    if (kind_ == "error") throw myodem::Error(what);
+    if (kind_ == "std") throw std::runtime_error(what);
+    if (kind_ == "other") throw 42;
+  }
+  long long at_step_;
+  std::string kind_;
+  bool in_init_;
+};
+
+myodem::PluginDescriptor descriptor() {
+  myodem::PluginDescriptor d;
+  d.name = "Throwing";
+  d.summary = "test plugin: throws in init or at a time step";
+  d.phases = myodem::kForce;
+  d.params = {
+      myodem::int_param("at_step", "0", "time step of the throw (phase force)"),
+      myodem::choice_param("kind", "error", {"error", "std", "other", "task", "misread"}, "what it throws"),
+      myodem::choice_param("phase", "force", {"constructor", "init", "force"}, "where it throws"),
+  };
+  d.create = [](const myodem::Params& p) { return std::make_unique<Throwing>(p); };
+  return d;
+}
+
+}  // namespace
+
+MYODEM_PLUGIN_LIBRARY(throwing) { registry.add(descriptor()); }
