@@ -524,7 +524,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   // plugin folders given in the file, relative to it
   if (!root_values["plugin_path"].text.empty()) {
     std::stringstream in(root_values["plugin_path"].text);
-    std::string item;
+    std::string item, absolute;
     while (std::getline(in, item, ':')) {
       if (item.empty()) continue;
       fs::path p = item;
@@ -535,7 +535,10 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       } catch (const Error& e) {
         reader.fail(root_line, "Experiment", "plugin_path", e.what());
       }
+      absolute += (absolute.empty() ? "" : ":") + fs::absolute(p).lexically_normal().string();
     }
+    // the copy in the run folder (experiment.xml) runs from there too
+    set_attribute_text(root, "plugin_path", absolute);
   }
 
   // 3. steps and plugins, in document order

@@ -117,6 +117,13 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
   params = nlohmann::ordered_json::object();
   for (const auto& p : experiment.params)
     params[p.name] = {{"value", p.value}, {"unit", p.unit}, {"set_on_command_line", p.overridden}};
+  // where each plugin of the experiment came from (a built-in's library or one's own)
+  auto& libraries = j["plugin_libraries"];
+  libraries = nlohmann::ordered_json::object();
+  std::map<std::string, std::string> by_name;
+  for (const auto& instance : experiment.instances)
+    by_name[instance->name()] = fs::absolute(instance->descriptor->library).lexically_normal().string();
+  for (const auto& [name, library] : by_name) libraries[name] = library;
   j["threads"] = record.threads;
   if (record.threads_requested != record.threads) j["threads_requested"] = record.threads_requested;
   if (!options.initial_state.empty()) j["initial_state"] = fs::absolute(options.initial_state).lexically_normal().string();

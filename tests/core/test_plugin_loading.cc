@@ -235,6 +235,19 @@ TEST(PluginLoading, ExperimentPluginPathLoadsAGoodPlugin) {
   EXPECT_EQ(test::run_myodem("run " + quoted(copy) + " --out " + quoted(tmp / "cli") + " --quiet", &output), 0)
       << output;
   EXPECT_TRUE(fs::exists(tmp / "cli" / "force.csv")) << output;
+  // run.json says where each plugin came from
+  const auto json = nlohmann::json::parse(test::read_text(tmp / "cli" / "run.json"));
+  EXPECT_EQ(json["plugin_libraries"]["ConstantForce"],
+            fs::absolute(folder / "ConstantForce.so").lexically_normal().string());
+  EXPECT_EQ(fs::path(json["plugin_libraries"]["BondSpring"].get<std::string>()).filename(), "BondSpring.so");
+  // the run folder's copy of the experiment runs again from there: its
+  // plugin_path was made absolute
+  EXPECT_EQ(test::run_myodem("run " + quoted(tmp / "cli" / "experiment.xml") + " --out " + quoted(tmp / "again") +
+                                 " --quiet",
+                             &output),
+            0)
+      << output;
+  EXPECT_EQ(test::read_text(tmp / "again" / "force.csv"), test::read_text(tmp / "cli" / "force.csv"));
 
   // without plugin_path the element is unknown
   const fs::path bare = tmp / "bare.xml";
