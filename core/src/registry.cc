@@ -5,18 +5,78 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdlib>
+#include <set>
 #include <sstream>
+
+#include "expression.h"
 
 namespace myodem {
 
 namespace fs = std::filesystem;
+
+namespace {
+
+// A plugin's own table must be usable: refused at registration, naming the
+// library and the plugin, rather than blamed on an attribute the user never
+// wrote when the default is parsed
+void check_descriptor(const PluginDescriptor& d) {
+  auto bad = [&](const std::string& why) {
+    throw Error("plugin library " + d.library + ": plugin '" + d.name + "': " + why);
+  };
+  for (const char* own : {"Experiment", "Param", "Step", "SweepTable", "Column", "SweepPlot"})
+    if (d.name == own)
+      bad(std::string("its name is that of the experiment file's own element <") + own +
+          ">, which it could never be used as; give it another");
+  std::set<std::string> names;
+  for (const auto& spec : d.params) {
+    if (spec.name.empty()) bad("a parameter has no name");
+    if (!names.insert(spec.name).second) bad("parameter '" + spec.name + "' is declared twice");
+    if (spec.type == ParamType::Choice && spec.choices.empty())
+      bad("parameter '" + spec.name + "' is a choice without choices");
+    const std::string& v = spec.default_value;
+    if (spec.required || v.find("${") != std::string::npos) continue;
+    auto bad_default = [&](const std::string& why) {
+      bad("parameter '" + spec.name + "': its default '" + v + "' " + why);
+    };
+    switch (spec.type) {
+      case ParamType::Real:
+      case ParamType::Integer: {
+        double x = 0;
+        try {
+          x = evaluate_number(v);
+        } catch (const Error& e) {
+          bad_default(std::string("is not a number (") + e.what() + ")");
+        }
+        if (spec.type == ParamType::Integer && x != std::floor(x)) bad_default("is not a whole number");
+        break;
+      }
+      case ParamType::Bool: {
+        std::string t = v;
+        std::transform(t.begin(), t.end(), t.begin(), ::tolower);
+        if (t != "true" && t != "false" && t != "1" && t != "0" && t != "yes" && t != "no")
+          bad_default("is not true or false");
+        break;
+      }
+      case ParamType::Choice:
+        if (std::find(spec.choices.begin(), spec.choices.end(), v) == spec.choices.end())
+          bad_default("is not one of its choices");
+        break;
+      default:
+        break;
+    }
+  }
+}
+
+}  // namespace
 
 void PluginRegistry::add(PluginDescriptor descriptor) {
   if (descriptor.name.empty()) throw Error(current_library_ + ": a plugin has no name");
   if (!descriptor.create)
     throw Error(current_library_ + ": plugin '" + descriptor.name + "' has no factory");
   descriptor.library = current_library_;
+  check_descriptor(descriptor);
   for (const auto& existing : descriptors_)
     if (existing.name == descriptor.name)
       throw Error("plugin '" + descriptor.name + "' is defined twice: in " +

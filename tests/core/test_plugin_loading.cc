@@ -374,5 +374,29 @@ TEST(PluginFailures, ARegistrationThatThrowsIsRefusedNamingTheLibrary) {
   EXPECT_TRUE(registry.all().empty());
 }
 
+// A plugin whose own parameter table is wrong is refused when its library
+// is loaded, naming the library, the plugin and the parameter (not later,
+// as an error in an attribute the user never wrote)
+TEST(PluginLoading, AWrongParameterTableIsRefusedAtRegistration) {
+  const std::pair<int, const char*> cases[] = {
+      {1, "plugin 'BadTable': parameter 'c' is declared twice"},
+      {2, "plugin 'BadTable': parameter 'axis': its default 'w' is not one of its choices"},
+      {3, "plugin 'BadTable': parameter 'c': its default 'abc' is not a number"},
+      {4, "plugin 'Step': its name is that of the experiment file's own element <Step>"},
+  };
+  for (const auto& [n, message] : cases) {
+    SCOPED_TRACE(n);
+    const fs::path library = kRoot / ("bad_table_" + std::to_string(n)) / "BadTable.so";
+    PluginRegistry registry;
+    try {
+      registry.load_library(library);
+      ADD_FAILURE() << "loaded";
+    } catch (const Error& e) {
+      EXPECT_TRUE(has(e.what(), "plugin library " + library.string() + ": " + message)) << e.what();
+    }
+    EXPECT_TRUE(registry.all().empty());
+  }
+}
+
 }  // namespace
 }  // namespace myodem

@@ -35,8 +35,14 @@ myodem_test_plugin(myodem_test_plugin_throwing throwing Throwing SOURCES throwin
 # its registration function throws
 myodem_test_plugin(myodem_test_plugin_throwing_registration throwing_registration throwing_registration
                    SOURCES throwing_registration.cc SDK)
+# a wrong parameter table, four ways: bad_table_1 .. bad_table_4
+foreach(bad 1 2 3 4)
+  myodem_test_plugin(myodem_test_plugin_bad_table_${bad} bad_table_${bad} BadTable SOURCES bad_table.cc SDK)
+  target_compile_definitions(myodem_test_plugin_bad_table_${bad} PRIVATE MYODEM_BAD_TABLE=${bad})
+  list(APPEND MYODEM_BAD_TABLE_TARGETS myodem_test_plugin_bad_table_${bad})
+endforeach()
 
-add_custom_target(myodem_test_plugins DEPENDS
+add_custom_target(myodem_test_plugins DEPENDS ${MYODEM_BAD_TABLE_TARGETS}
   myodem_test_plugin_good myodem_test_plugin_no_entry myodem_test_plugin_abi
   myodem_test_plugin_duplicate myodem_test_plugin_unresolved myodem_test_plugin_throwing
   myodem_test_plugin_throwing_registration)
