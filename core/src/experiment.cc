@@ -583,6 +583,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     }
     if (!instance->plugin) reader.fail(line, name, "", "the plugin's factory returned nothing");
     DeclCollector collector(declared, order, line, name);
+    const std::size_t declared_before = declared.size();
     try {
       instance->plugin->declare(collector);
     } catch (const Error&) {
@@ -590,6 +591,8 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     } catch (const std::exception& e) {
       reader.fail(line, name, "", std::string("the plugin's declare() failed: ") + e.what());
     }
+    for (std::size_t d = declared_before; d < declared.size(); ++d)
+      if (declared[d].kind == "quantity") instance->declared_quantities.push_back(declared[d].name);
     for (const auto& spec : descriptor->params) {
       const ParamValue& v = values[spec.name];
       switch (spec.type) {

@@ -26,6 +26,7 @@ struct PluginInstance {
   int step = -1;  // index of the enclosing <Step>, -1 at experiment level
   std::unique_ptr<Plugin> plugin;
   bool initialised = false;
+  std::vector<std::string> declared_quantities;  // what its declare() said it publishes
   const std::string& name() const { return descriptor->name; }
 };
 

@@ -120,6 +120,24 @@ void Simulation::record_step_end(StepRecord& rec) {
   }
 }
 
+template <class F>
+void Simulation::start_plugin(const PluginInstance& instance, F&& start) {
+  const std::vector<std::string> before = model_.quantity_names();
+  guarded(where(instance), start);
+  // what it published is what its declare() said (the load-time checks of
+  // the experiment's references trust the declarations)
+  const auto& declared = instance.declared_quantities;
+  for (const auto& name : model_.quantity_names())
+    if (std::find(before.begin(), before.end(), name) == before.end() &&
+        std::find(declared.begin(), declared.end(), name) == declared.end())
+      throw Error(where(instance) + "publishes the quantity '" + name +
+                  "' that its declare() does not declare (the plugin's fault: declare it with d.publishes)");
+  for (const auto& name : declared)
+    if (!model_.has_quantity(name))
+      throw Error(where(instance) + "declares the quantity '" + name + "' but did not publish it (the plugin's " +
+                  "fault: publish it in build or init, or drop it from declare)");
+}
+
 std::string Simulation::where(const PluginInstance& instance) const {
   return experiment_.file.string() + ":" + std::to_string(instance.line) + ": <" + instance.name() + ">: ";
 }
@@ -155,7 +173,7 @@ void Simulation::run_build_step(std::size_t index) {
   const auto t0 = Clock::now();
   for (std::size_t i : step.active) {
     auto& instance = *experiment_.instances[i];
-    guarded(where(instance), [&] { instance.plugin->build(context_); });
+    start_plugin(instance, [&] { instance.plugin->build(context_); });
   }
   record_.phase_seconds[static_cast<int>(HostPhase::kBuild)] += std::chrono::duration<double>(Clock::now() - t0).count();
   rec.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
@@ -242,7 +260,7 @@ Simulation::PhaseLists Simulation::prepare_step(const StepSpec& step) {
     auto& instance = *experiment_.instances[i];
     if (!instance.initialised) {
       const auto t0 = Clock::now();
-      guarded(where(instance), [&] { instance.plugin->init(context_); });
+      start_plugin(instance, [&] { instance.plugin->init(context_); });
       instance.initialised = true;
       seconds[static_cast<int>(HostPhase::kInit)] += std::chrono::duration<double>(Clock::now() - t0).count();
     }

@@ -144,6 +144,10 @@ class Simulation {
   void settle_threads();
   // "file:line: <Element>: ", the start of the messages of its errors
   std::string where(const PluginInstance& instance) const;
+  // a plugin's build or init, its errors named, and what it publishes
+  // checked against its declare()
+  template <class F>
+  void start_plugin(const PluginInstance& instance, F&& start);
   PhaseLists prepare_step(const StepSpec& step);
   void run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   void run_relaxation(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);

@@ -285,7 +285,8 @@ TEST(PluginLoading, EnvironmentPluginPathLoadsAGoodPlugin) {
 // myodem::Error, a std::exception, an int, an Error from inside run_tasks
 // on 2 threads, or in init), the run ends "failed" with exit 1, its message
 // starting with the file, line and element of the plugin, in the output and
-// in run.json, and the sensor's rows written so far kept.
+// in run.json, and the sensor's rows written so far kept. A plugin that
+// publishes other quantities than its declare() says fails the same way.
 TEST(PluginFailures, AThrowingPluginFailsTheRunNamingItsElement) {
   ScopedEnv env("MYODEM_PLUGIN_PATH", (kRoot / "throwing").string());
   test::TempDir tmp("throwing");
@@ -300,6 +301,8 @@ TEST(PluginFailures, AThrowingPluginFailsTheRunNamingItsElement) {
       {R"(at_step="30" kind="other")", "", "an exception that is not a std::exception"},
       {R"(at_step="30" kind="task")", "-t 2 --parallel-grain 0", "deliberate failure in task 0"},
       {R"(kind="std" phase="init")", "", "deliberate failure at step 1"},
+      {R"(kind="undeclared")", "", "publishes the quantity 'throwing.undeclared' that its declare() does not declare"},
+      {R"(kind="unpublished")", "", "declares the quantity 'throwing.declared' but did not publish it"},
   };
   int n = 0;
   for (const Case& c : cases) {

@@ -2,7 +2,9 @@
 // plugin's failure: in its constructor, in init, or in the force phase from
 // time step `at_step` on. `kind` is what it throws: a myodem::Error, a
 // std::runtime_error, an int, a myodem::Error from inside run_tasks (on
-// every task), or the error of reading its `kind` with real() ("misread").
+// every task), or the error of reading its `kind` with real() ("misread");
+// or it publishes a quantity it does not declare ("undeclared"), or
+// declares one it does not publish ("unpublished").
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -19,7 +21,12 @@ class Throwing final : public myodem::Plugin {
     if (kind_ == "misread") (void)p.real("kind");
   }
 
-  void init(myodem::Context&) override {
+  void declare(myodem::Declarations& d) const override {
+    if (kind_ == "unpublished") d.publishes("throwing.declared");
+  }
+
+  void init(myodem::Context& ctx) override {
+    if (kind_ == "undeclared") ctx.model.publish({"throwing.undeclared", "1", "not declared", [] { return 0.0; }});
     if (in_init_) fail(1);
   }
 
@@ -52,7 +59,7 @@ myodem::PluginDescriptor descriptor() {
   d.phases = myodem::kForce;
   d.params = {
       myodem::int_param("at_step", "0", "time step of the throw (phase force)"),
-      myodem::choice_param("kind", "error", {"error", "std", "other", "task", "misread"}, "what it throws"),
+      myodem::choice_param("kind", "error", {"error", "std", "other", "task", "misread", "undeclared", "unpublished"}, "what it throws"),
       myodem::choice_param("phase", "force", {"constructor", "init", "force"}, "where it throws"),
   };
   d.create = [](const myodem::Params& p) { return std::make_unique<Throwing>(p); };
