@@ -128,6 +128,9 @@ int main(int argc, char** argv) {
     return app.exit(e) == 0 ? kOk : kBadInput;
   }
 
+  // line by line into a log file too (a sweep's point logs), so that what
+  // is written to stdout and stderr keeps its order there
+  std::setvbuf(stdout, nullptr, _IOLBF, 0);
   install_stop_handlers();
   PluginRegistry registry;
   try {

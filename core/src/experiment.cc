@@ -314,7 +314,7 @@ struct Reader {
     const int line = xmlGetLineNo(node);
     std::vector<std::string> valid;
     for (const auto& s : table) valid.push_back(s.name);
-    std::map<std::string, std::string> given;
+    std::map<std::string, std::string> given, raw_of;
     for (auto& [name, attr] : attributes_of(node)) {
       const ParamSpec* spec = nullptr;
       for (const auto& s : table)
@@ -328,6 +328,7 @@ struct Reader {
       }
       const std::string raw = attribute_text(node, attr);
       const std::string value = substitute(raw, line, element, name, known);
+      raw_of[name] = raw;
       if (value != raw) set_attribute_text(node, name, value);
       given[name] = value;
     }
@@ -338,7 +339,18 @@ struct Reader {
         if (spec.required) fail(line, element, spec.name, "missing required attribute (" + spec.doc + ")");
         values[spec.name] = parse_value(spec, spec.default_value, line, element, false);
       } else {
-        values[spec.name] = parse_value(spec, it->second, line, element, true);
+        try {
+          values[spec.name] = parse_value(spec, it->second, line, element, true);
+        } catch (const InputError& e) {
+          // a bad value that came from the command line says so
+          std::string from_set;
+          const std::string& raw = raw_of[spec.name];
+          for (const auto& p : known)
+            if (p.overridden && raw.find("${" + p.name + "}") != std::string::npos)
+              from_set += (from_set.empty() ? "" : ", ") + ("--set " + p.name + "=" + p.value);
+          if (from_set.empty()) throw;
+          fail(e.line(), e.element(), e.attribute(), e.detail() + " (from " + from_set + ")");
+        }
       }
     }
     return values;
@@ -354,7 +366,8 @@ struct Reader {
     const std::string name = node_name(node);
     fail(xmlGetLineNo(node), name, "",
          "unknown element " + where + did_you_mean(name, element_names()) +
-             "; `myodem plugins` lists the plugins found");
+             "; `myodem plugins` lists the plugins found (a plugin of your own: load its library with "
+             "<Experiment plugin_path=\"...\"> or MYODEM_PLUGIN_PATH)");
   }
 };
 

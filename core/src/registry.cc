@@ -79,8 +79,10 @@ void PluginRegistry::add(PluginDescriptor descriptor) {
   check_descriptor(descriptor);
   for (const auto& existing : descriptors_)
     if (existing.name == descriptor.name)
-      throw Error("plugin '" + descriptor.name + "' is defined twice: in " +
-                  existing.library + " and in " + descriptor.library);
+      throw Error(existing.library == descriptor.library
+                      ? "plugin '" + descriptor.name + "' is registered twice by " + descriptor.library
+                      : "plugin '" + descriptor.name + "' is defined twice: in " + existing.library + " and in " +
+                            descriptor.library);
   descriptors_.push_back(std::move(descriptor));
 }
 

@@ -401,5 +401,21 @@ TEST(PluginLoading, AWrongParameterTableIsRefusedAtRegistration) {
   }
 }
 
+// The same plugin registered twice by one library says so (not "defined
+// twice: in A and in A")
+TEST(PluginLoading, APluginRegisteredTwiceByOneLibrarySaysSo) {
+  PluginRegistry registry;
+  PluginDescriptor d;
+  d.name = "Twice";
+  d.create = [](const Params&) -> std::unique_ptr<Plugin> { return nullptr; };
+  registry.add(d);
+  try {
+    registry.add(d);
+    ADD_FAILURE() << "registered twice";
+  } catch (const Error& e) {
+    EXPECT_TRUE(has(e.what(), "plugin 'Twice' is registered twice by")) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace myodem

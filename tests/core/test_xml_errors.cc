@@ -102,7 +102,8 @@ TEST(XmlErrors, UnknownElementSuggestsNearest) {
   <Step label="hold" duration="0.002"/>
 </Experiment>
 )",
-                     {5, "BondSprin", "", {"unknown element", "did you mean 'BondSpring'"}});
+                     {5, "BondSprin", "", {"unknown element", "did you mean 'BondSpring'",
+                                           "plugin_path", "MYODEM_PLUGIN_PATH"}});
 }
 
 TEST(XmlErrors, UnknownAttributeSuggestsNearest) {
@@ -127,6 +128,20 @@ TEST(XmlErrors, BadNumber) {
 </Experiment>
 )",
                      {5, "BondSpring", "young_modulus", {"'abc'"}});
+}
+
+// a bad value that came from --set says so (the file has a good one)
+TEST(XmlErrors, BadNumberFromTheCommandLineSaysSo) {
+  expect_input_error(R"(<Experiment format="1">
+  <Param name="modulus" value="37.44e3" unit="Pa"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="${modulus}"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {6, "BondSpring", "young_modulus", {"'abc'", "(from --set modulus=abc)"}}, {{"modulus", "abc"}});
 }
 
 TEST(XmlErrors, BadExpression) {
