@@ -137,7 +137,7 @@ struct Csr {
         const __m256d len = _mm256_sqrt_pd(r2);
         const __m256d el = _mm256_sub_pd(len, _mm256_load_pd(G.rest_length));
         const __m256d fac = _mm256_blendv_pd(rat, one, _mm256_cmp_pd(el, zero, _CMP_GT_OQ));
-        _mm256_store_pd(
+        _mm256_storeu_pd(  // the vector's data is 16-byte aligned only
             &scale[4 * q],
             _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(_mm256_load_pd(G.stiffness), fac), el), len));
       }
@@ -226,33 +226,35 @@ int main(int argc, char** argv) {
     printf("max |df| %.3g of max |f| %.3g\n", md, mf);
   }
   const double nb = L.bond_count();
-  for (int round = 0; round < 3; ++round) {
-    Lattice W = L;
-    double t = timeit(W, steps, [&] { spring_forces<&packed_kernel>(W); });
-    printf("shipped   %.3f ns/bond\n", t / steps / nb * 1e9);
-    W = L;
-    t = timeit(W, steps, [&] {
-      C.run<true, true>(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data());
-    });
-    printf("csr       %.3f ns/bond\n", t / steps / nb * 1e9);
-    W = L;
-    t = timeit(W, steps, [&] {
-      C.run<true, false>(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data());
-    });
-    printf("csr p1    %.3f ns/bond\n", t / steps / nb * 1e9);
-    W = L;
-    t = timeit(W, steps, [&] {
-      C.run<false, true>(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data());
-    });
-    printf("csr p2    %.3f ns/bond\n", t / steps / nb * 1e9);
-    W = L;
-    t = timeit(W, steps, [&] {
-      C.run<false, false>(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data());
-    });
-    printf("base      %.3f ns/bond\n", t / steps / nb * 1e9);
-    W = L;
-    t = timeit(W, steps,
-               [&] { C.run2(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data()); });
-    printf("csr2      %.3f ns/bond\n", t / steps / nb * 1e9);
-  }
+  // each variant as the force call of a lattice W
+  using Call = void (*)(Csr&, Lattice&);
+  const std::pair<const char*, Call> variants[] = {
+      {"shipped", [](Csr&, Lattice& W) { spring_forces<&packed_kernel>(W); }},
+      {"csr",
+       [](Csr& C, Lattice& W) {
+         C.run<true, true>(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data());
+       }},
+      {"csr p1",
+       [](Csr& C, Lattice& W) {
+         C.run<true, false>(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data());
+       }},
+      {"csr p2",
+       [](Csr& C, Lattice& W) {
+         C.run<false, true>(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data());
+       }},
+      {"base",
+       [](Csr& C, Lattice& W) {
+         C.run<false, false>(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data());
+       }},
+      {"csr2",
+       [](Csr& C, Lattice& W) {
+         C.run2(W.px.data(), W.py.data(), W.pz.data(), W.fx.data(), W.fy.data(), W.fz.data());
+       }},
+  };
+  for (int round = 0; round < 3; ++round)
+    for (const auto& [name, call] : variants) {
+      Lattice W = L;
+      const double t = timeit(W, steps, [&] { call(C, W); });
+      printf("%-9s %.3f ns/bond\n", name, t / steps / nb * 1e9);
+    }
 }

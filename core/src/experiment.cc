@@ -193,7 +193,22 @@ struct Reader {
 
   [[noreturn]] void fail(int line, const std::string& element, const std::string& attribute,
                          const std::string& message) const {
-    throw InputError(file, line, element, attribute, message);
+    throw InputError(file, line, element, attribute, message + from_set_note(line, attribute));
+  }
+
+  // what substitute() put into each attribute from the command line: the
+  // --set values ("name=value") of the parameters it used, directly or
+  // through other parameters, by (line, attribute)
+  mutable std::map<std::pair<int, std::string>, std::vector<std::string>> from_set_of;
+
+  // " (from --set name=value)" for an attribute whose value came from the
+  // command line, "" otherwise
+  std::string from_set_note(int line, const std::string& attribute) const {
+    const auto it = from_set_of.find({line, attribute});
+    if (attribute.empty() || it == from_set_of.end() || it->second.empty()) return "";
+    std::string note;
+    for (const auto& s : it->second) note += (note.empty() ? "--set " : ", --set ") + s;
+    return " (from " + note + ")";
   }
 
   std::vector<std::string> param_names() const {
@@ -233,6 +248,9 @@ struct Reader {
                  (names.empty() ? "; declare it with <Param name=\"" + name + "\" value=\"...\"/>" : ""));
       }
       out += decl->value;
+      auto& from = from_set_of[{line, attribute}];
+      for (const auto& s : decl->from_set)
+        if (std::find(from.begin(), from.end(), s) == from.end()) from.push_back(s);
       pos = close + 1;
     }
     return out;
@@ -314,7 +332,7 @@ struct Reader {
     const int line = xmlGetLineNo(node);
     std::vector<std::string> valid;
     for (const auto& s : table) valid.push_back(s.name);
-    std::map<std::string, std::string> given, raw_of;
+    std::map<std::string, std::string> given;
     for (auto& [name, attr] : attributes_of(node)) {
       const ParamSpec* spec = nullptr;
       for (const auto& s : table)
@@ -328,7 +346,6 @@ struct Reader {
       }
       const std::string raw = attribute_text(node, attr);
       const std::string value = substitute(raw, line, element, name, known);
-      raw_of[name] = raw;
       if (value != raw) set_attribute_text(node, name, value);
       given[name] = value;
     }
@@ -339,18 +356,7 @@ struct Reader {
         if (spec.required) fail(line, element, spec.name, "missing required attribute (" + spec.doc + ")");
         values[spec.name] = parse_value(spec, spec.default_value, line, element, false);
       } else {
-        try {
-          values[spec.name] = parse_value(spec, it->second, line, element, true);
-        } catch (const InputError& e) {
-          // a bad value that came from the command line says so
-          std::string from_set;
-          const std::string& raw = raw_of[spec.name];
-          for (const auto& p : known)
-            if (p.overridden && raw.find("${" + p.name + "}") != std::string::npos)
-              from_set += (from_set.empty() ? "" : ", ") + ("--set " + p.name + "=" + p.value);
-          if (from_set.empty()) throw;
-          fail(e.line(), e.element(), e.attribute(), e.detail() + " (from " + from_set + ")");
-        }
+        values[spec.name] = parse_value(spec, it->second, line, element, true);
       }
     }
     return values;
@@ -495,7 +501,10 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                     ": " + e.detail());
       }
       decl.overridden = true;
+      decl.from_set = {decl.name + "=" + it->second};
       set_attribute_text(n, "value", decl.value);
+    } else {
+      decl.from_set = reader.from_set_of[{decl.line, "value"}];
     }
     reader.params.push_back(decl);
   }
@@ -599,10 +608,12 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     const std::size_t declared_before = declared.size();
     try {
       instance->plugin->declare(collector);
-    } catch (const Error&) {
+    } catch (const InputError&) {
       throw;
     } catch (const std::exception& e) {
       reader.fail(line, name, "", std::string("the plugin's declare() failed: ") + e.what());
+    } catch (...) {
+      reader.fail(line, name, "", "the plugin's declare() failed (an exception that is not a std::exception)");
     }
     for (std::size_t d = declared_before; d < declared.size(); ++d)
       if (declared[d].kind == "quantity") instance->declared_quantities.push_back(declared[d].name);

@@ -69,6 +69,9 @@ struct ParamDecl {
   std::string name, value, unit, doc;
   int line = 0;
   bool overridden = false;  // set on the command line (--set)
+  // the --set values its value comes from ("name=value": its own, or those
+  // of the parameters its value uses)
+  std::vector<std::string> from_set;
 };
 
 // <SweepTable><Column .../></SweepTable>: how a sweep tabulates its points.

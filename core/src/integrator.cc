@@ -9,9 +9,6 @@
 namespace myodem {
 
 namespace {
-// elements below which threads cost more than they save
-constexpr std::size_t kParallelMinimum = 4096;
-
 // all bits set if flag != 0: the mask of select_bits
 inline std::uint64_t all_ones_if(std::uint8_t flag) { return -static_cast<std::uint64_t>(flag != 0); }
 // `when_set` where mask is all ones, `otherwise` where it is zero, bit for
@@ -27,7 +24,7 @@ void clear_forces(State& s, int threads) {
   double* __restrict fx = s.fx.data();
   double* __restrict fy = s.fy.data();
   double* __restrict fz = s.fz.data();
-  if (threads > 1 && s.size() >= kParallelMinimum) {
+  if (threads > 1) {  // the caller decides (Context::threads_for)
 #pragma omp parallel for num_threads(threads) schedule(static)
     for (long long i = 0; i < n; ++i) fx[i] = fy[i] = fz[i] = 0.0;
     return;
@@ -73,7 +70,7 @@ void integrate_symplectic_euler(State& s, double dt, double damping, int threads
   };
   // the serial loop stays outside OpenMP: even a team of one costs about a
   // microsecond a step, ten times a small model's whole step
-  if (threads > 1 && n >= kParallelMinimum) {
+  if (threads > 1) {  // the caller decides (Context::threads_for)
 #pragma omp parallel for simd num_threads(threads) schedule(static)
     for (long long i = 0; i < count; ++i) advance(i);
   } else {

@@ -10,7 +10,7 @@ namespace myodem {
 
 void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task) {
   if (threads <= 1 || tasks <= 1) {
-    for (std::size_t t = 0; t < tasks; ++t) task(t);
+    run_tasks_in_order(tasks, task);
     return;
   }
   // an exception must not leave an OpenMP region (it would end the

@@ -10,6 +10,7 @@
 #include <set>
 #include <sstream>
 
+#include "experiment.h"
 #include "expression.h"
 
 namespace myodem {
@@ -25,9 +26,9 @@ void check_descriptor(const PluginDescriptor& d) {
   auto bad = [&](const std::string& why) {
     throw Error("plugin library " + d.library + ": plugin '" + d.name + "': " + why);
   };
-  for (const char* own : {"Experiment", "Param", "Step", "SweepTable", "Column", "SweepPlot"})
-    if (d.name == own)
-      bad(std::string("its name is that of the experiment file's own element <") + own +
+  for (const auto& own : host_elements())
+    if (d.name == own.name)
+      bad("its name is that of the experiment file's own element <" + own.name +
           ">, which it could never be used as; give it another");
   std::set<std::string> names;
   for (const auto& spec : d.params) {

@@ -39,19 +39,28 @@ const char* host_phase_name(HostPhase phase) {
   return "?";
 }
 
-// Calls f(); an exception from it (a plugin's) becomes an Error whose
-// message starts with `where` ("file:line: <Element>: "), whatever its
-// type, so the run ends as "failed" with it; an interruption passes as it is.
+// An Error whose message already names the plugin it came from
+// ("file:line: <Element>: "): an enclosing guard passes it on as it is.
+class PluginError : public Error {
+ public:
+  using Error::Error;
+};
+
+// Calls f(); an exception from it (a plugin's) becomes a PluginError whose
+// message starts with `where`, whatever its type, so the run ends as
+// "failed" with it; an interruption passes as it is.
 template <class F>
 void guarded(const std::string& where, F&& f) {
   try {
     f();
   } catch (const Interrupted&) {
     throw;
+  } catch (const PluginError&) {
+    throw;
   } catch (const std::exception& e) {
-    throw Error(where + e.what());
+    throw PluginError(where + e.what());
   } catch (...) {
-    throw Error(where + "an exception that is not a std::exception");
+    throw PluginError(where + "an exception that is not a std::exception");
   }
 }
 
@@ -136,6 +145,16 @@ void Simulation::start_plugin(const PluginInstance& instance, F&& start) {
     if (!model_.has_quantity(name))
       throw Error(where(instance) + "declares the quantity '" + name + "' but did not publish it (the plugin's " +
                   "fault: publish it in build or init, or drop it from declare)");
+  // its quantities' failures name it, whoever reads them (a sensor, run.json)
+  for (const auto& name : declared) {
+    if (std::find(before.begin(), before.end(), name) != before.end()) continue;
+    auto& q = const_cast<Quantity&>(model_.quantity(name));  // the host's own model
+    q.value = [inner = std::move(q.value), prefix = where(instance) + "quantity '" + name + "': "] {
+      double v = 0.0;
+      guarded(prefix, [&] { v = inner(); });
+      return v;
+    };
+  }
 }
 
 std::string Simulation::where(const PluginInstance& instance) const {
@@ -158,8 +177,9 @@ void Simulation::settle_threads() {
   const int used = 1;
   context_.threads = used;
   record_.threads = used;
-  std::fprintf(stderr,
-                 "myodem: --threads %d: the model has %zu elements, too few to share between threads (at least %zu "
+  if (options_.progress)
+    std::fprintf(options_.progress,
+                 "note: --threads %d: the model has %zu elements, too few to share between threads (at least %zu "
                  "a thread, --parallel-grain); running on %d\n",
                  requested, elements, grain, used);
 }
@@ -223,7 +243,8 @@ void Simulation::check_state(const StepSpec& step) {
 
 std::vector<double> Simulation::stiffness_per_element(const StepSpec& step) const {
   std::vector<double> k(model_.element_count(), 0.0);
-  for (std::size_t i : step.active) experiment_.instances[i]->plugin->add_stiffness(model_, k);
+  for (std::size_t i : step.active)
+    guarded(where(*experiment_.instances[i]), [&] { experiment_.instances[i]->plugin->add_stiffness(model_, k); });
   return k;
 }
 
@@ -452,9 +473,11 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
   };
   std::vector<double> pfx(n), pfy(n), pfz(n);
   const int sample_every = record_.timing_sample_every;
-  // the residual loop's tasks: the free elements of element range t (the
-  // ranges of the host's threaded loops and of BondSpring), so each thread
-  // reads the forces its own springs wrote; partial results combined in
+  // the residual loop's tasks: the free elements of element range t (t n /
+  // T, the split of the host's other loops, and of every plugin given the
+  // same thread count: then each thread mostly reads forces it wrote itself;
+  // a plugin with fewer threads, Context::threads_for, costs locality only,
+  // every task being joined before the next loop); partial results combined in
   // task order (the same bits for a given thread count; one task is the
   // plain serial loop)
   const std::size_t tasks = static_cast<std::size_t>(context_.threads_for(n));
@@ -741,8 +764,12 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
           modified = attempt == 1;
           assembler.set_positive_part(modified);
           assembler.begin(slot, move);
-          for (Plugin* p : lists.force) {
-            if (!p->add_tangent(context_, assembler) && !warned_no_tangent_) {
+          for (std::size_t f = 0; f < lists.force.size(); ++f) {
+            Plugin* p = lists.force[f];
+            bool added = false;
+            guarded(record_.plugin_seconds[lists.force_rows[f]].where,
+                    [&] { added = p->add_tangent(context_, assembler); });
+            if (!added && !warned_no_tangent_) {
               warned_no_tangent_ = true;
               if (options_.progress)
                 std::fprintf(options_.progress,

@@ -240,9 +240,22 @@ nlohmann::ordered_json sweep_manifest(const SweepOptions& o) {
   return wanted;
 }
 
-// Whether the sweep.json at `file` records the sweep `wanted` (false when
-// it cannot be read, is not a JSON object, or differs in any field).
-bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted) {
+// Whether a manifest's field (as recorded, as wanted) is the same: equal,
+// or for the experiment file two paths to one file (through a symlink, or
+// the folder reached another way)
+bool same_field(const std::string& key, const nlohmann::ordered_json& have, const nlohmann::ordered_json& wanted) {
+  if (have == wanted) return true;
+  if (key != "experiment_file" || !have.is_string() || !wanted.is_string()) return false;
+  std::error_code ec;
+  return fs::equivalent(have.get<std::string>(), wanted.get<std::string>(), ec) && !ec;
+}
+
+// Whether the manifest (sweep.json, family.json) at `file` records `wanted`
+// in each of `keys` (false when it cannot be read, is not a JSON object, or
+// differs in any of them).
+bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted,
+                      std::initializer_list<const char*> keys = {"experiment_file", "variable", "values", "set",
+                                                                 "continuation"}) {
   std::ifstream in(file);
   const nlohmann::ordered_json have = nlohmann::ordered_json::parse(in, nullptr, false);
   if (!have.is_object()) return false;
@@ -250,8 +263,8 @@ bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted
     const auto it = j.find(key);
     return it == j.end() ? nlohmann::ordered_json() : *it;
   };
-  for (const char* key : {"experiment_file", "variable", "values", "set", "continuation"})
-    if (field(have, key) != field(wanted, key)) return false;
+  for (const char* key : keys)
+    if (!same_field(key, field(have, key), field(wanted, key))) return false;
   return true;
 }
 
@@ -745,8 +758,7 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
   wanted["by_values"] = by_values;
   if (table_only || !o.force) {
     if (fs::exists(manifest, ec)) {
-      std::ifstream in(manifest);
-      if (nlohmann::ordered_json::parse(in, nullptr, false) != wanted)
+      if (!manifest_matches(manifest, wanted, {"experiment_file", "variable", "by", "by_values"}))
         throw Error(family.folder.string() + ": holds another family of curves (see its family.json); nothing was "
                     "touched. " +
                     (table_only ? "Give the family's own --vary and --by to rebuild its tables"

@@ -205,7 +205,8 @@ class ActiveFiberLaw final : public myodem::Plugin {
   std::string compressed_name() const { return "active." + config_.family + ".compressed_fraction"; }
 
   // Task t (of threads_) computes the springs with an end in element range
-  // t (equal element counts, as the host's loops and BondSpring split them)
+  // t (equal element counts, as the host's loops split them when they have
+  // as many threads: Context::threads_for)
   // and adds only that range's forces: no two tasks write one element, and
   // each element still gets its springs' forces in spring order, so the
   // forces are the same bits as with one thread.

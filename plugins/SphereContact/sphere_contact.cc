@@ -201,7 +201,8 @@ class SphereContact final : public myodem::Plugin {
     const auto first = ctx.contacts.first();
     const auto second = ctx.contacts.second();
     // with threads, task t takes the pairs with an end in element range t
-    // (the ranges of the host's loops and of BondSpring) and writes only
+    // (t n / T: the host's loops split so too, when they have as many
+    // threads; Context::threads_for) and writes only
     // those ends: each task scans the whole list, computes its own pairs
     const std::size_t n = s.size();
     const std::size_t tasks = static_cast<std::size_t>(threads_);

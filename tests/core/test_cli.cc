@@ -97,7 +97,7 @@ TEST(Cli, ThreadsAreCappedAtTheCores) {
   test::TempDir tmp("threads");
   std::string output;
   ASSERT_EQ(test::run_myodem("run '" + test::scenario("single_fiber_isometric.xml").string() +
-                                 "' --set solver=relax --quiet -t 256 --out '" + (tmp / "r").string() + "'",
+                                 "' --set solver=relax -t 256 --out '" + (tmp / "r").string() + "'",
                              &output),
             0)
       << output;
@@ -120,7 +120,7 @@ TEST(Cli, ThreadsAreKeptForAModelLargeEnoughToShare) {
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   if (cores < 2) GTEST_SKIP() << "one core";
   test::TempDir tmp("threads_kept");
-  const std::string lattice = "run '" + test::scenario("bench_lattice.xml").string() + "' --set steps=3 --quiet -t 2 ";
+  const std::string lattice = "run '" + test::scenario("bench_lattice.xml").string() + "' --set steps=3 -t 2 ";
   std::string output;
   ASSERT_EQ(test::run_myodem(lattice + "--out '" + (tmp / "big").string() + "'", &output), 0) << output;
   EXPECT_EQ(output.find("too few to share"), std::string::npos) << output;
@@ -136,6 +136,25 @@ TEST(Cli, ThreadsAreKeptForAModelLargeEnoughToShare) {
       << output;
   EXPECT_EQ(output.find("too few to share"), std::string::npos) << output;
   EXPECT_EQ(nlohmann::json::parse(test::read_text(tmp / "grain" / "run.json"))["threads"], 2);
+}
+
+// run_tasks on one thread as on two: a task that throws does not stop the
+// others, and the first task's exception is the one rethrown
+TEST(Cli, RunTasksRunsEveryTaskAndRethrowsTheFirstException) {
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    std::vector<int> ran(4, 0);
+    try {
+      run_tasks(threads, 4, [&](std::size_t t) {
+        ran[t] = 1;
+        if (t == 1 || t == 3) throw Error("task " + std::to_string(t));
+      });
+      ADD_FAILURE() << "nothing thrown";
+    } catch (const Error& e) {
+      EXPECT_STREQ(e.what(), "task 1");
+    }
+    EXPECT_EQ(ran, std::vector<int>(4, 1));
+  }
 }
 
 // Context::threads_for: the threads a loop of so many items gets

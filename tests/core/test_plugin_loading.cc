@@ -294,6 +294,7 @@ TEST(PluginFailures, AThrowingPluginFailsTheRunNamingItsElement) {
     const char* attributes;
     const char* options;
     const char* message;
+    const char* step = R"(time_step="1e-5")";
   };
   const Case cases[] = {
       {R"(at_step="30" kind="error")", "", "deliberate failure at step 3"},
@@ -303,6 +304,9 @@ TEST(PluginFailures, AThrowingPluginFailsTheRunNamingItsElement) {
       {R"(kind="std" phase="init")", "", "deliberate failure at step 1"},
       {R"(kind="undeclared")", "", "publishes the quantity 'throwing.undeclared' that its declare() does not declare"},
       {R"(kind="unpublished")", "", "declares the quantity 'throwing.declared' but did not publish it"},
+      {R"(kind="stiffness")", "", "deliberate failure in add_stiffness", R"(time_step="auto")"},
+      {R"(kind="tangent")", "", "deliberate failure in add_tangent", R"(solver="newton" load_levels="1")"},
+      {R"(kind="quantity")", "", "quantity 'throwing.q': deliberate failure of a quantity"},
   };
   int n = 0;
   for (const Case& c : cases) {
@@ -313,7 +317,7 @@ TEST(PluginFailures, AThrowingPluginFailsTheRunNamingItsElement) {
   <BondSpring family="fiber" young_modulus="37.44e3"/>
   <ForceSensor file="force.csv" quantities="time" every="10"/>
   <Throwing )") + c.attributes + R"(/>
-  <Step label="run" duration="1e-3" time_step="1e-5"/>
+  <Step label="run" duration="1e-3" )" + c.step + R"(/>
 </Experiment>
 )");
     const fs::path out = tmp / ("run" + std::to_string(n++));
@@ -343,6 +347,8 @@ TEST(PluginFailures, AConstructorThatThrowsOrMisreadsIsRefusedWithItsElement) {
   const std::pair<const char*, const char*> cases[] = {
       {R"(kind="std" phase="constructor")", "the plugin's constructor failed: deliberate failure at step 0"},
       {R"(kind="misread")", "reads parameter 'kind', declared choice, with real(); use text()"},
+      {R"(kind="declare")", "the plugin's declare() failed: deliberate failure in declare"},
+      {R"(kind="declare_other")", "the plugin's declare() failed (an exception that is not a std::exception)"},
   };
   int n = 0;
   for (const auto& [attributes, message] : cases) {
@@ -364,17 +370,25 @@ TEST(PluginFailures, AConstructorThatThrowsOrMisreadsIsRefusedWithItsElement) {
   }
 }
 
-// A library whose registration function throws: every command refuses it
-// (exit 2) naming the library, and none of its plugins is registered
+// A library whose registration function throws (after registering one
+// plugin): every command refuses it (exit 2) naming the library, and the
+// plugin it had registered does not stay
 TEST(PluginFailures, ARegistrationThatThrowsIsRefusedNamingTheLibrary) {
-  ScopedEnv env("MYODEM_PLUGIN_PATH", (kRoot / "throwing_registration").string());
-  std::string output;
-  EXPECT_EQ(test::run_myodem("plugins", &output), 2) << output;
-  EXPECT_TRUE(has(output, "throwing_registration.so: its registration function failed: deliberate failure in registration"))
-      << output;
+  {
+    ScopedEnv env("MYODEM_PLUGIN_PATH", (kRoot / "throwing_registration").string());
+    std::string output;
+    EXPECT_EQ(test::run_myodem("plugins", &output), 2) << output;
+    EXPECT_TRUE(has(output, "throwing_registration.so: its registration function failed: deliberate failure in "
+                            "registration"))
+        << output;
+  }
   PluginRegistry registry;
+  registry.load_default();
+  const std::size_t before = registry.all().size();
   EXPECT_THROW(registry.load_library(kRoot / "throwing_registration" / "throwing_registration.so"), Error);
-  EXPECT_TRUE(registry.all().empty());
+  EXPECT_EQ(registry.find("RegisteredBeforeTheThrow"), nullptr);
+  EXPECT_EQ(registry.all().size(), before);
+  EXPECT_NE(registry.find("BondSpring"), nullptr);
 }
 
 // A plugin whose own parameter table is wrong is refused when its library

@@ -85,6 +85,27 @@ TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
   EXPECT_EQ(fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json"), written);
 }
 
+// The same experiment reached through a symlink is the same sweep: it
+// resumes (nothing run again); a family too
+TEST(Sweep, AnExperimentThroughASymlinkIsTheSameSweep) {
+  TempDir dir("sweep_symlink");
+  const fs::path file = dir / "fiber.xml", link = dir / "link" / "fiber.xml";
+  fs::copy_file(test::scenario("single_fiber_isometric.xml"), file);
+  fs::create_directories(link.parent_path());
+  fs::create_symlink(file, link);
+  std::string out;
+  ASSERT_EQ(sweep_two_points(file, dir / "s", &out), 0) << out;
+  const auto written = fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json");
+  ASSERT_EQ(sweep_two_points(link, dir / "s", &out), 0) << out;
+  EXPECT_NE(out.find("2 points (2 already done)"), std::string::npos) << out;
+  EXPECT_EQ(fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json"), written);
+  const std::string family = " --vary strain=0,0.1 --by alpha_max=0.5,1" + kRelax + " --out '" +
+                             (dir / "f").string() + "'";
+  ASSERT_EQ(run_myodem("sweep '" + file.string() + "'" + family, &out), 0) << out;
+  ASSERT_EQ(run_myodem("sweep '" + link.string() + "'" + family, &out), 0) << out;
+  EXPECT_EQ(out.find("holds another family"), std::string::npos) << out;
+}
+
 // What a family `--by alpha_max=0.5,1` of the single fiber gives at strain
 // 0 and 0.1 (rows keyed "alpha_max,strain"): every row completed, F_active
 // at 0 equal to alpha x 0.3 N, the passive branch the same for both levels

@@ -144,6 +144,33 @@ TEST(XmlErrors, BadNumberFromTheCommandLineSaysSo) {
                      {6, "BondSpring", "young_modulus", {"'abc'", "(from --set modulus=abc)"}}, {{"modulus", "abc"}});
 }
 
+// ... through another <Param>, and in a <Step> attribute; and not for a
+// bad value written in the file
+TEST(XmlErrors, BadNumberThroughAParamFromTheCommandLineSaysSo) {
+  const std::string xml = R"(<Experiment format="1">
+  <Param name="modulus" value="37.44e3" unit="Pa"/>
+  <Param name="twice" value="2*${modulus}" unit="Pa"/>
+  <Param name="hold" value="0.002" unit="s"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="${twice}"/>
+  <Step label="hold" duration="${hold}"/>
+</Experiment>
+)";
+  expect_input_error(xml, {8, "BondSpring", "young_modulus", {"'2*abc'", "(from --set modulus=abc)"}},
+                     {{"modulus", "abc"}});
+  expect_input_error(xml, {9, "Step", "duration", {"(from --set hold=-1)"}}, {{"hold", "-1"}});
+  test::TempDir tmp("xmlerr_from_set");
+  test::write_text(tmp / "e.xml", std::string(xml).replace(xml.find("${twice}"), 8, "abc"));
+  try {
+    load_experiment(tmp / "e.xml", {{"modulus", "abc"}}, test::registry());
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find("from --set"), std::string::npos) << e.what();
+  }
+}
+
 TEST(XmlErrors, BadExpression) {
   expect_input_error(R"(<Experiment format="1">
   <Step label="build">

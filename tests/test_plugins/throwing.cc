@@ -4,7 +4,10 @@
 // std::runtime_error, an int, a myodem::Error from inside run_tasks (on
 // every task), or the error of reading its `kind` with real() ("misread");
 // or it publishes a quantity it does not declare ("undeclared"), or
-// declares one it does not publish ("unpublished").
+// declares one it does not publish ("unpublished"); or it throws a
+// std::exception from add_stiffness ("stiffness"), add_tangent ("tangent"),
+// declare() ("declare"; "declare_other": an int) or the value of its
+// quantity throwing.q ("quantity").
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -23,14 +26,32 @@ class Throwing final : public myodem::Plugin {
 
   void declare(myodem::Declarations& d) const override {
     if (kind_ == "unpublished") d.publishes("throwing.declared");
+    if (kind_ == "quantity") d.publishes("throwing.q");
+    if (kind_ == "declare") throw std::out_of_range("deliberate failure in declare");
+    if (kind_ == "declare_other") throw 42;
   }
 
   void init(myodem::Context& ctx) override {
     if (kind_ == "undeclared") ctx.model.publish({"throwing.undeclared", "1", "not declared", [] { return 0.0; }});
+    if (kind_ == "quantity")
+      ctx.model.publish({"throwing.q", "1", "throws when read",
+                         []() -> double { throw std::runtime_error("deliberate failure of a quantity"); }});
     if (in_init_) fail(1);
   }
 
+  void add_stiffness(const myodem::Model&, std::span<double>) const override {
+    if (kind_ == "stiffness") throw std::runtime_error("deliberate failure in add_stiffness");
+  }
+
+  bool add_tangent(myodem::Context&, myodem::TangentStiffness&) override {
+    if (kind_ == "tangent") throw std::runtime_error("deliberate failure in add_tangent");
+    return false;
+  }
+
   void force(myodem::Context& ctx) override {
+    // out of equilibrium, so that a static solver iterates (and asks for the tangent)
+    if (kind_ == "tangent") ctx.model.state().fz[1] += 1e-3;
+    if (kind_ != "error" && kind_ != "std" && kind_ != "other" && kind_ != "task") return;
     if (ctx.step < static_cast<std::uint64_t>(at_step_)) return;
     if (kind_ == "task") {
       myodem::run_tasks(ctx.threads, 4, [&](std::size_t t) {
@@ -59,7 +80,8 @@ myodem::PluginDescriptor descriptor() {
   d.phases = myodem::kForce;
   d.params = {
       myodem::int_param("at_step", "0", "time step of the throw (phase force)"),
-      myodem::choice_param("kind", "error", {"error", "std", "other", "task", "misread", "undeclared", "unpublished"}, "what it throws"),
+      myodem::choice_param("kind", "error", {"error", "std", "other", "task", "misread", "undeclared", "unpublished", "stiffness", "tangent",
+                            "declare", "declare_other", "quantity"}, "what it throws"),
       myodem::choice_param("phase", "force", {"constructor", "init", "force"}, "where it throws"),
   };
   d.create = [](const myodem::Params& p) { return std::make_unique<Throwing>(p); };

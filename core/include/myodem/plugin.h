@@ -19,6 +19,7 @@
 #pragma once
 
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -114,8 +115,9 @@ struct Context {
 // Runs task(0) .. task(tasks - 1), each once, on up to `threads` threads
 // (OpenMP in the host), and returns when all are done. Tasks must not write
 // to the same memory. With threads <= 1 they run in order on this thread.
-// A task may throw: the other tasks still run to their end, and the
-// exception of the first task (in task order) that threw is rethrown.
+// A task may throw: the other tasks still run to their end (on one thread
+// as on several), and the exception of the first task (in task order) that
+// threw is rethrown.
 void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task);
 
 // The same for any callable: with threads <= 1 or one task it calls `task`
@@ -123,10 +125,26 @@ void run_tasks(int threads, std::size_t tasks, const std::function<void(std::siz
 // below a microsecond, bench/README.md "Small models"); otherwise it hands
 // it to the function above (`fn` is a const lvalue, so overload resolution
 // picks the non-template one).
+// task(0) .. task(tasks - 1) in order on this thread; a task that throws
+// does not stop the others, and the first exception is rethrown at the end
+// (as with threads)
+template <class Task>
+void run_tasks_in_order(std::size_t tasks, Task&& task) {
+  std::exception_ptr first;
+  for (std::size_t t = 0; t < tasks; ++t) {
+    try {
+      task(t);
+    } catch (...) {
+      if (!first) first = std::current_exception();
+    }
+  }
+  if (first) std::rethrow_exception(first);
+}
+
 template <class Task>
 void run_tasks(int threads, std::size_t tasks, Task&& task) {
   if (threads <= 1 || tasks <= 1) {
-    for (std::size_t t = 0; t < tasks; ++t) task(t);
+    run_tasks_in_order(tasks, task);
     return;
   }
   const std::function<void(std::size_t)> fn = std::ref(task);
