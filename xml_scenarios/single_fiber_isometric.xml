@@ -30,6 +30,7 @@
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a point whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
   <Param name="max_residual_force" value="0" unit="N" doc="fail a run whose largest net force on a free element exceeds this at a step's end (0: no check)"/>
   <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
+  <Param name="vtk_every" value="1000000000" unit="1" doc="steps between VTK snapshots (besides the start and each step's end)"/>
 
   <Step label="build">
     <BuildFiber element_radius="${element_radius}" fiber_length="${fiber_length}" fiber_springs="1"/>
@@ -42,6 +43,8 @@
   <ActiveFiberLaw family="fiber" alpha="alpha" fmax="${fmax}" lc_ratio="0.56"/>
   <ForceSensor file="force.csv" every="20000"
                quantities="hold.reaction,hold.strain,fiber.strain,alpha,kinetic_energy,elastic_energy,quasi_static"/>
+  <VtkWriter folder="vtk" every="${vtk_every}"/>
+  <ModelPicture file="model.png" bonds="true" sphere_scale="4" title="One fiber with a tendon at each end (the paper's Figure 3a; Figure 4, first model)"/>
 
   <Step label="stretch" duration="${stretch_duration}+${settle}" solver="${solver}" load_levels="${stretch_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
   <Step label="activate" duration="${ramp_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>

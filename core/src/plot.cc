@@ -33,7 +33,14 @@ void write_png_plot(const fs::path& png, const PlotSpecPng& plot) {
     gp << "set title " << quote(plot.title) << " noenhanced\n";
     gp << "set xlabel " << quote(plot.x_label) << " noenhanced\n";
     gp << "set ylabel " << quote(plot.y_label) << " noenhanced\n";
-    gp << "set grid\nset key top right box opaque noenhanced\nset datafile missing 'nan'\n";
+    // the legend under the graph, in a bottom margin of its own (about two
+    // entries a row), where it hides no point; a margin above and below the
+    // data, so that no point sits on the frame
+    const std::size_t rows = (plot.series.size() + 1) / 2;
+    gp << "set key at screen 0.5, screen 0.015 center bottom horizontal box noenhanced width 1\n";
+    gp << "set bmargin " << 4.5 + 1.25 * static_cast<double>(rows) << "\n";
+    gp << "set grid\nset datafile missing 'nan'\n";
+    gp << "set offsets graph 0, graph 0, graph 0.06, graph 0.06\n";
     gp << "set xzeroaxis lt -1 lw 1\n";
     for (std::size_t s = 0; s < plot.series.size(); ++s) {
       gp << "$series" << s << " << EOD\n";

@@ -316,6 +316,10 @@ class ModelPicture final : public myodem::Plugin {
 
     std::vector<std::size_t> per_material(std::max<std::size_t>(materials.size(), 1), 0);
     for (std::size_t i : shown) ++per_material[s.material[i] < per_material.size() ? s.material[i] : 0];
+    // and those not drawn, named in the key too (whatever the title says)
+    std::vector<std::size_t> hidden_per_material(per_material.size(), 0);
+    for (std::size_t i = 0; i < s.size(); ++i)
+      if (is_hidden(s.material[i])) ++hidden_per_material[s.material[i] < per_material.size() ? s.material[i] : 0];
     // bonds: all of them (the title), those between two drawn elements
     std::size_t bond_count = 0, bonds_drawn = 0;
     const auto families = model.bond_family_names();
@@ -431,7 +435,7 @@ class ModelPicture final : public myodem::Plugin {
       }
       gp += "set zlabel rotate parallel\n";
       gp += "set key at screen 0.5, screen " + format("%.4f", 1.0 - (34.0 + 18.0 * (title_lines - 1)) / H) +
-            " center top horizontal maxrows 1 box opaque noenhanced samplen 1.2 width 1\n";
+            " center top horizontal maxcols 3 box opaque noenhanced samplen 1.2 width 1\n";
       gp += "set style fill solid 1.0 " +
             std::string(px_per_mm * sphere_scale * r_max >= 3.0 ? "border lc rgb '#303030'" : "noborder") + "\n";
       gp += "splot ";
@@ -448,6 +452,12 @@ class ModelPicture final : public myodem::Plugin {
         std::snprintf(colour, sizeof colour, "#%06x", kColours[m % kColourCount]);
         gp += ", \\\n      keyentry with points pt 7 ps 2 lc rgb '" + std::string(colour) + "' title " +
               quote(name + " (" + std::to_string(per_material[m]) + ")");
+      }
+      for (std::size_t m = 0; m < hidden_per_material.size(); ++m) {
+        if (hidden_per_material[m] == 0) continue;
+        const std::string name = m < materials.size() ? materials[m].name : "?";
+        gp += ", \\\n      keyentry with points pt 6 ps 2 lc rgb '#b0b0b0' title " +
+              quote(name + " (" + std::to_string(hidden_per_material[m]) + ", not drawn)");
       }
       gp += "\n";
       std::fputs(gp.c_str(), f.get());
