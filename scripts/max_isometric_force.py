@@ -234,7 +234,7 @@ def main():
     with open(table, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["architecture", "fibers", "elements", "bonds", "F_max [N]", "F_max / (fibers x Fmax) [1]",
-                    "paper F_max [N]", "paper F_max / (400 x Fmax) [1]", "deviation of the ratio [%]",
+                    "paper F_max [N]", "paper F_max / (paper's fibers x Fmax) [1]", "deviation of the ratio [%]",
                     "wall time [s]", "run folder"])
         for name, scenario, fibers, force, paper, ne, nb, wall, folder in rows:
             ratio = force / (fibers * FMAX) if force is not None else float("nan")
@@ -243,7 +243,7 @@ def main():
             dev = 100.0 * (ratio - paper_ratio) / paper_ratio if paper is not None and force is not None else float("nan")
             w.writerow([name, fibers, ne, nb, "nan" if force is None else f"{force:.6g}", f"{ratio:.4f}",
                         "" if paper is None else paper, "" if paper is None else f"{paper_ratio:.4f}",
-                        "" if paper is None or force is None else f"{dev:+.1f}", f"{wall:.1f}",
+                        "" if paper is None or force is None else f"{dev:+.1f}", f"{wall:.2f}",
                         os.path.relpath(folder, args.out)])
 
     # bar chart: the ratio per architecture, ours beside the paper's
@@ -254,7 +254,14 @@ def main():
             paper_fibers = 1 if scenario == "single_fiber_isometric.xml" else 400
             ours = force / (fibers * FMAX) if force is not None else "NaN"
             theirs = paper / (paper_fibers * FMAX) if paper is not None else "NaN"
-            f.write(f"\"{name}\" {ours} {theirs}\n")
+            # each bar says how many fibers it has: the coarse models are not the paper's 400
+            f.write(f"\"{name} ({fibers})\" {ours} {theirs}\n")
+    # a failed run is marked where its bar would be, not left as an empty slot
+    failed_labels = "".join(f"set label \"failed\" at {k}, 0.04 center tc rgb '#cc0000'\n"
+                            for k, r in enumerate(rows) if r[3] is None)
+    counts = sorted({r[2] for r in rows if r[1] != "single_fiber_isometric.xml"})
+    models = (f"the paper's resolution, {', '.join(map(str, counts))} fibers" if args.resolution == "paper"
+              else f"coarse models of {', '.join(map(str, counts))} fibers, not the paper's 400")
     # the protocol changes (--set) in the title, so the chart says what it shows
     changes = ([f"protocol={args.protocol}"] if args.protocol != "fast" else []) + \
               ([f"construction={args.construction}"] if args.construction != "default" else []) + \
@@ -264,7 +271,7 @@ def main():
     with open(script, "w") as f:
         f.write(f"""set terminal pngcairo size 1100,650 enhanced font 'Sans,11'
 set output 'max_isometric_force.png'
-set title "Maximal isometric force per fiber, F_max / (fibers x 0.3 N): myodem ({args.resolution}) and the paper (Figure 8a){label}" noenhanced
+set title "Maximal isometric force per fiber, F_max / (fibers x 0.3 N): myodem ({models}; fibers in brackets)\\nbeside the paper's Figure 8a (400 fibers){label}" noenhanced
 set style data histograms
 set style histogram clustered gap 1
 set style fill solid 0.8 border -1
@@ -275,7 +282,7 @@ set xtics rotate by -30 noenhanced
 set grid ytics
 set key top right
 set datafile missing 'NaN'
-plot 'max_isometric_force.dat' using 2:xtic(1) title 'myodem' lc rgb '#3366aa', \\
+{failed_labels}plot 'max_isometric_force.dat' using 2:xtic(1) title 'myodem' lc rgb '#3366aa', \\
      '' using 3 title 'paper (Figure 8a)' lc rgb '#cc6633'
 """)
     subprocess.run(["gnuplot", os.path.basename(script)], cwd=args.out, check=True)

@@ -80,6 +80,7 @@ void check_expression(const std::string& text, const std::vector<std::string>& n
 }
 
 std::string format_number(double value) {
+  value += 0.0;  // a negative zero is written 0
   char buffer[40];
   std::snprintf(buffer, sizeof buffer, "%.17g", value);
   // prefer the shortest text that reads back the same

@@ -124,7 +124,7 @@ void Simulation::record_step_end(StepRecord& rec) {
   rec.end_time = context_.time;
   for (const auto& name : model_.quantity_names()) {
     const Quantity& q = model_.quantity(name);
-    guarded("quantity '" + name + "': ", [&] { rec.quantities[name] = q.value(); });
+    guarded("quantity '" + name + "': ", [&] { rec.quantities[name] = q.value() + 0.0; });  // 0, not -0
     record_.quantity_units[name] = q.unit;
   }
 }

@@ -123,7 +123,8 @@ class ForceSensor final : public myodem::Plugin {
     if (!f) return;
     std::fprintf(f, "%.17g,%" PRIu64 ",%s", ctx.time, ctx.step,
                  csv_field(ctx.step_label).c_str());
-    for (const Column& c : columns_) std::fprintf(f, ",%.17g", c.value());
+    // + 0.0: a negative zero (a reaction of nothing) is written 0, not -0
+    for (const Column& c : columns_) std::fprintf(f, ",%.17g", c.value() + 0.0);
     std::fputc('\n', f);
     flush();
   }

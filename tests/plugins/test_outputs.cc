@@ -432,7 +432,13 @@ TEST_F(Outputs, ModelPictureHidesMaterialsByName) {
   EXPECT_TRUE(is_png(dir / "run" / "muscle.png"));
   const std::string script = test::read_text(dir / "run" / "muscle.gp");
   EXPECT_NE(script.find("muscle (11)"), std::string::npos) << script;
-  EXPECT_EQ(script.find("tendon ("), std::string::npos) << script;
+  // the hidden tendon is in the key as not drawn, not as drawn elements
+  const auto tendon_entry = script.find("tendon (");
+  ASSERT_NE(tendon_entry, std::string::npos) << script;
+  EXPECT_NE(script.substr(tendon_entry, script.find(')', tendon_entry) - tendon_entry).find(", not drawn"),
+            std::string::npos)
+      << script;
+  EXPECT_NE(script.find("pt 6"), std::string::npos) << "drawn as an open circle: " << script;
   EXPECT_NE(script.find("bonds (10)"), std::string::npos) << script;  // the fiber's, not the tendons'
 
   // only the bonds of the families asked for
