@@ -241,6 +241,7 @@ def main():
             paper_fibers = 1 if scenario == "single_fiber_isometric.xml" else 400
             paper_ratio = paper / (paper_fibers * FMAX) if paper is not None else float("nan")
             dev = 100.0 * (ratio - paper_ratio) / paper_ratio if paper is not None and force is not None else float("nan")
+            dev = round(dev, 1) + 0.0  # a deviation of -0.04% is 0.0, not -0.0
             w.writerow([name, fibers, ne, nb, "nan" if force is None else f"{force:.6g}", f"{ratio:.4f}",
                         "" if paper is None else paper, "" if paper is None else f"{paper_ratio:.4f}",
                         "" if paper is None or force is None else f"{dev:+.1f}", f"{wall:.2f}",

@@ -19,6 +19,7 @@
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
   <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
   <Param name="ramp_duration" value="10" unit="s" doc="activation ramp (equation 2, dt)"/>
+  <Param name="ecm_modulus" value="0.1e6" unit="Pa" doc="ECM Young's modulus of both ECM families (the paper's 0.1 MPa; the spring stiffness is E A / l0 with the section radius = the mean element radius, a choice the paper does not fix)"/>
   <Param name="ecm_compression" value="10" unit="1" doc="ECM compression stiffness / tension stiffness, except along the fibers (Figure 6b branch 2; not given by the paper)"/>
   <Param name="ecm_axial_angle" value="30" unit="deg" doc="ECM pairs within this angle of the fiber direction keep the tension stiffness in compression (family ecm_axial; not given by the paper)"/>
   <Param name="epimysium_modulus" value="0.1e6" unit="Pa" doc="epimysium Young's modulus (not given by the paper)"/>
@@ -42,8 +43,8 @@
   <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
   <BondSpring family="tendon" young_modulus="800e6"/>
   <BondSpring family="mtj" young_modulus="400e6"/>
-  <BondSpring family="ecm" young_modulus="0.1e6" compression_ratio="${ecm_compression}"/>
-  <BondSpring family="ecm_axial" young_modulus="0.1e6" compression_ratio="1"/>
+  <BondSpring family="ecm" young_modulus="${ecm_modulus}" compression_ratio="${ecm_compression}"/>
+  <BondSpring family="ecm_axial" young_modulus="${ecm_modulus}" compression_ratio="1"/>
   <BondSpring family="epimysium" young_modulus="${epimysium_modulus}"/>
   <BondSpring family="tendon_epimysium" young_modulus="800e6"/>
   <SphereContact set="fibers" stiffness="${contact_stiffness}" skin="${contact_skin}"/>
@@ -67,5 +68,5 @@
     <Column name="quasi_static" unit="1" quantity="quasi_static" step="activate"/>
   </SweepTable>
   <SweepPlot file="force_length.png" columns="F_passive,F_global,F_active"
-             title="${title}: passive, global and active force" x_label="global strain" y_label="force (N)"/>
+             title="${title}: passive, global and active force" x_label="global strain (displacement / initial MTC length)" y_label="force (N)"/>
 </Experiment>

@@ -50,7 +50,7 @@
        global strain * (fiber_length + 4 r) / fiber_length -->
   <SweepPlot file="force_length.png" columns="F_passive,F_global,F_active"
              title="Fiber of ${fiber_springs} springs in series: localisation on the descending limb"
-             x_label="global strain" y_label="force (N)"
+             x_label="global strain (displacement / initial MTC length)" y_label="force (N)"
              reference="${alpha_max}*${fmax}*max(0, 1 - (strain*(${fiber_length}+4*${element_radius})/${fiber_length}/0.56)^2)"
              reference_label="equation 1 (rigid tendons)"/>
 </Experiment>
