@@ -258,7 +258,7 @@ def main():
             # each bar says how many fibers it has: the coarse models are not the paper's 400
             f.write(f"\"{name} ({fibers})\" {ours} {theirs}\n")
     # a failed run is marked where its bar would be, not left as an empty slot
-    failed_labels = "".join(f"set label \"failed\" at {k}, 0.04 center tc rgb '#cc0000'\n"
+    failed_labels = "".join(f"set label \"failed\" at {k - 0.22}, 0.03 left rotate by 90 front tc rgb '#cc0000'\n"
                             for k, r in enumerate(rows) if r[3] is None)
     counts = sorted({r[2] for r in rows if r[1] != "single_fiber_isometric.xml"})
     models = (f"the paper's resolution, {', '.join(map(str, counts))} fibers" if args.resolution == "paper"

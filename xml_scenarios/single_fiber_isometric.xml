@@ -30,7 +30,8 @@
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a point whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
   <Param name="max_residual_force" value="0" unit="N" doc="fail a run whose largest net force on a free element exceeds this at a step's end (0: no check)"/>
   <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
-  <Param name="vtk_every" value="1000000000" unit="1" doc="steps between VTK snapshots (besides the start and each step's end)"/>
+  <Param name="pictures" value="0" unit="1" doc="1: write the model picture (model.png, Figure 4's first model) and VTK snapshots (vtk/); 0: not, so that a sweep's points stay small and fast"/>
+  <Param name="vtk_every" value="1000000000" unit="1" doc="with pictures: steps between VTK snapshots (besides the start and each step's end)"/>
 
   <Step label="build">
     <BuildFiber element_radius="${element_radius}" fiber_length="${fiber_length}" fiber_springs="1"/>
@@ -43,8 +44,8 @@
   <ActiveFiberLaw family="fiber" alpha="alpha" fmax="${fmax}" lc_ratio="0.56"/>
   <ForceSensor file="force.csv" every="20000"
                quantities="hold.reaction,hold.strain,fiber.strain,alpha,kinetic_energy,elastic_energy,quasi_static"/>
-  <VtkWriter folder="vtk" every="${vtk_every}"/>
-  <ModelPicture file="model.png" bonds="true" sphere_scale="4" title="One fiber with a tendon at each end (the paper's Figure 3a; Figure 4, first model)"/>
+  <VtkWriter if="${pictures}" folder="vtk" every="${vtk_every}"/>
+  <ModelPicture if="${pictures}" file="model.png" bonds="true" sphere_scale="4" title="One fiber with a tendon at each end (the paper's Figure 3a; Figure 4, first model)"/>
 
   <Step label="stretch" duration="${stretch_duration}+${settle}" solver="${solver}" load_levels="${stretch_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
   <Step label="activate" duration="${ramp_duration}+${settle}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"/>
@@ -59,7 +60,7 @@
   <!-- equation 1 in fiber strain, with rigid tendons: fiber strain =
        global strain * (fiber_length + 4 r) / fiber_length -->
   <SweepPlot file="force_length.png" columns="F_passive,F_global,F_active"
-             title="Single fiber, alpha_max ${alpha_max}: passive, global and active force (paper Figure 7: alpha_max 1)"
+             title="Single fiber: passive, global and active force (paper Figure 7: alpha_max = 1)"
              x_label="global strain (displacement / initial MTC length)" y_label="force (N)"
              reference="${alpha_max}*${fmax}*max(0, 1 - (strain*(${fiber_length}+4*${element_radius})/${fiber_length}/0.56)^2)"
              reference_label="equation 1 (rigid tendons)"/>

@@ -575,12 +575,35 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   };
   std::vector<Ref> refs;
   std::size_t order = 1;
+  // plugin elements left out by their if="0", replaced by a comment in the
+  // document as run once the file is read
+  constexpr std::size_t kLeftOut = static_cast<std::size_t>(-1);
+  std::vector<xmlNode*> left_out;
 
-  auto add_plugin = [&](xmlNode* n, int step_index) {
+  auto add_plugin = [&](xmlNode* n, int step_index) -> std::size_t {
     const std::string name = node_name(n);
     const PluginDescriptor* descriptor = registry.find(name);
     if (!descriptor) reader.unknown_element(n, step_index < 0 ? "in <Experiment>" : "in <Step>");
     const int line = xmlGetLineNo(n);
+    // if="expression": the host's own attribute of every plugin element; 0
+    // leaves the element out (e.g. an output a sweep's points do not need)
+    if (xmlHasProp(n, BAD_CAST "if")) {
+      xmlChar* raw = xmlGetProp(n, BAD_CAST "if");
+      const std::string text = reader.substitute(raw ? reinterpret_cast<const char*>(raw) : "", line, name, "if",
+                                                 reader.params);
+      xmlFree(raw);
+      double keep = 0.0;
+      try {
+        keep = evaluate_number(text);
+      } catch (const Error& e) {
+        reader.fail(line, name, "if", std::string(e.what()) + " (a number or an expression: 0 leaves the element out)");
+      }
+      xmlUnsetProp(n, BAD_CAST "if");
+      if (keep == 0.0) {
+        left_out.push_back(n);
+        return kLeftOut;
+      }
+    }
     for (xmlNode* c = n->children; c; c = c->next)
       if (c->type == XML_ELEMENT_NODE || (c->type == XML_TEXT_NODE && !xmlIsBlankNode(c)))
         reader.fail(xmlGetLineNo(c), name, "",
@@ -753,6 +776,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         if (find_host_element(node_name(c)))
           reader.fail(xmlGetLineNo(c), node_name(c), "", "<" + node_name(c) + "> cannot be inside a <Step>");
         const std::size_t index = add_plugin(c, step_index);
+        if (index == kLeftOut) continue;
         const PluginDescriptor* d = experiment->instances[index]->descriptor;
         const bool builds = d->phases & kBuild;
         if (builds && step.timed)
@@ -775,6 +799,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     }
     if (find_host_element(name)) reader.fail(line, name, "", "<" + name + "> is not allowed here");
     const std::size_t index = add_plugin(n, -1);
+    if (index == kLeftOut) continue;
     const PluginDescriptor* d = experiment->instances[index]->descriptor;
     if (d->phases & kBuild)
       reader.fail(line, d->name, "", "builds the model (phase 'build') and must be inside a <Step> without duration");
@@ -895,7 +920,13 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     if (last >= 0) experiment->steps[last].finishing.push_back(i);
   }
 
-  // the document as run
+  // the document as run: without the elements left out
+  for (xmlNode* n : left_out) {
+    const std::string note = " <" + node_name(n) + "> (line " + std::to_string(xmlGetLineNo(n)) + ") left out: if=0 ";
+    xmlNode* comment = xmlNewDocComment(xml.doc, BAD_CAST note.c_str());
+    xmlReplaceNode(n, comment);
+    xmlFreeNode(n);
+  }
   xmlChar* buffer = nullptr;
   int size = 0;
   xmlDocDumpFormatMemoryEnc(xml.doc, &buffer, &size, "UTF-8", 1);

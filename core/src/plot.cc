@@ -36,7 +36,9 @@ void write_png_plot(const fs::path& png, const PlotSpecPng& plot) {
     // the legend under the graph, in a bottom margin of its own (about two
     // entries a row), where it hides no point; a margin above and below the
     // data, so that no point sits on the frame
-    const std::size_t rows = (plot.series.size() + 1) / 2;
+    std::size_t longest = 0;
+    for (const auto& series : plot.series) longest = std::max(longest, series.label.size());
+    const std::size_t rows = longest > 40 ? plot.series.size() : (plot.series.size() + 1) / 2;
     gp << "set key at screen 0.5, screen 0.015 center bottom horizontal box noenhanced width 1\n";
     gp << "set bmargin " << 4.5 + 1.25 * static_cast<double>(rows) << "\n";
     gp << "set grid\nset datafile missing 'nan'\n";

@@ -81,7 +81,12 @@ std::string experiment_schema(const PluginRegistry& registry) {
       children = "      <xs:sequence><xs:element ref=\"Column\" maxOccurs=\"unbounded\"/></xs:sequence>\n";
     write_element(out, e.name, e.doc, e.attributes, children);
   }
-  for (const auto& d : registry.all()) write_element(out, d.name, d.summary, d.params, "");
+  // every plugin element also takes the host's if="expression" (0: left out)
+  for (const auto& d : registry.all()) {
+    auto attributes = d.params;
+    attributes.push_back(string_param("if", "", "left out of the experiment when this number or expression is 0"));
+    write_element(out, d.name, d.summary, attributes, "");
+  }
   out << "</xs:schema>\n";
   return out.str();
 }
@@ -110,6 +115,8 @@ std::string describe_plugin(const PluginDescriptor& d) {
     out << "  " << (p.required ? "required" : "default: " + (p.default_value.empty() ? "\"\"" : p.default_value)) << "\n";
     out << "  " << std::string(width + 2, ' ') << p.doc << "\n";
   }
+  out << "\nand, as every plugin element, if=\"expression\": the element is left out when it is 0 (e.g. "
+         "if=\"${pictures}\")\n";
   return out.str();
 }
 

@@ -17,7 +17,11 @@ trap 'rm -rf "$work"' EXIT
 pictures=""
 for scenario in single_fiber_isometric mtc_parallelepiped_aligned mtc_parallelepiped_angled mtc_cylinder_angled pennate_mtc; do
   # the picture is drawn at the start; the steps are made a few time steps long
-  "$myodem" run "$root/xml_scenarios/$scenario.xml" --quiet --out "$work/$scenario" \
+  # the single fiber draws its picture only when asked (pictures=1)
+  extra=""
+  [ "$scenario" = single_fiber_isometric ] && extra="--set pictures=1"
+  # shellcheck disable=SC2086
+  "$myodem" run "$root/xml_scenarios/$scenario.xml" --quiet --out "$work/$scenario" $extra \
     --set strain=0 --set stretch_duration=1e-6 --set settle=0 --set ramp_duration=1e-6 --set vtk_every=1000000000
   # the plot without its white margins
   convert "$work/$scenario/model.png" -trim +repage "$work/$scenario.png"

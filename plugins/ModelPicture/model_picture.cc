@@ -245,6 +245,11 @@ class ModelPicture final : public myodem::Plugin {
       if (!is_hidden(s.material[i])) shown.push_back(i);
     if (shown.empty())
       throw myodem::Error("ModelPicture: every element is of a hidden material, nothing to draw");
+    // the key's entries (the bonds, each material present, drawn or not):
+    // gnuplot stacks them, a row each, under the title
+    std::vector<char> present(std::max<std::size_t>(materials.size(), 1), 0);
+    for (std::size_t i = 0; i < n; ++i) present[s.material[i] < present.size() ? s.material[i] : 0] = 1;
+    const double key_rows = static_cast<double>(std::count(present.begin(), present.end(), 1) + (config_.bonds ? 1 : 0));
 
     // bounding box of the spheres (mm)
     constexpr double mm = 1e3;
@@ -293,8 +298,11 @@ class ModelPicture final : public myodem::Plugin {
     const double box_h = std::fabs(box_d * std::cos(rx)) + to_units * std::fabs(Z * std::sin(rx));
     const double W = static_cast<double>(config_.width), H = static_cast<double>(config_.height);
     const double px_per_unit = std::max(0.55 * std::min(W, H) - 30.0, 20.0) / 2.0;
-    const double view_scale = std::clamp(
-        std::min(0.8 * W / (box_w * px_per_unit), (H - 200.0) / (box_h * px_per_unit)), 0.02, 3.0);
+    // 200 px for the title, a key of three rows and the tics; 2 x 18 px more
+    // for each further row (the box stays centred)
+    const double room = H - 200.0 - 36.0 * std::max(0.0, key_rows - 3.0);
+    const double view_scale =
+        std::clamp(std::min(0.8 * W / (box_w * px_per_unit), room / (box_h * px_per_unit)), 0.02, 3.0);
     const double px_per_mm = px_per_unit * view_scale * to_units;
 
     // drawn radius: the true one (a third of it with bonds, so that they
@@ -435,7 +443,7 @@ class ModelPicture final : public myodem::Plugin {
       }
       gp += "set zlabel rotate parallel\n";
       gp += "set key at screen 0.5, screen " + format("%.4f", 1.0 - (34.0 + 18.0 * (title_lines - 1)) / H) +
-            " center top horizontal maxcols 3 box opaque noenhanced samplen 1.2 width 1\n";
+            " center top vertical box opaque noenhanced samplen 1.2 width 1\n";
       gp += "set style fill solid 1.0 " +
             std::string(px_per_mm * sphere_scale * r_max >= 3.0 ? "border lc rgb '#303030'" : "noborder") + "\n";
       gp += "splot ";

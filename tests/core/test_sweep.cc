@@ -71,6 +71,15 @@ TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
   // the maximal isometric force of the fiber (equation 1 at 0)
   EXPECT_NEAR(rows["0"].value["F_global"], 0.3, 1e-6);
   EXPECT_TRUE(fs::exists(dir / "s" / "force_length.png"));
+  // F_passive at strain 0 (the reaction of nothing) is written 0, not -0,
+  // in the table, the point's force.csv and its run.json
+  for (const auto& file : {dir / "s" / "table.csv", dir / "s" / "points" / "strain=0" / "force.csv",
+                           dir / "s" / "points" / "strain=0" / "run.json"}) {
+    const std::string text = test::read_text(file);
+    EXPECT_EQ(text.find(",-0,"), std::string::npos) << file;
+    EXPECT_EQ(text.find(": -0.0"), std::string::npos) << file;
+  }
+  EXPECT_EQ(format_number(-0.0), "0");
 
   // again: nothing is run again, the table is the same
   const auto written = fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json");

@@ -130,6 +130,40 @@ TEST(XmlErrors, BadNumber) {
                      {5, "BondSpring", "young_modulus", {"'abc'"}});
 }
 
+// if="expression" on any plugin element: 0 leaves it out (a comment in the
+// document as run says so), anything else keeps it; a bad one is refused
+TEST(XmlErrors, AnIfOfZeroLeavesAPluginElementOut) {
+  const std::string xml = R"(<Experiment format="1">
+  <Param name="sensor" value="1" unit="1"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <ForceSensor if="${sensor}" file="force.csv" quantities="time"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+  test::TempDir tmp("xml_if");
+  test::write_text(tmp / "e.xml", xml);
+  auto count = [](const Experiment& e, const std::string& name) {
+    return std::count_if(e.instances.begin(), e.instances.end(), [&](const auto& i) { return i->name() == name; });
+  };
+  auto kept = load_experiment(tmp / "e.xml", {}, test::registry());
+  EXPECT_EQ(count(*kept, "ForceSensor"), 1);
+  EXPECT_EQ(kept->document_as_run.find("if="), std::string::npos) << "the host's attribute is not a plugin's";
+  auto out = load_experiment(tmp / "e.xml", {{"sensor", "0"}}, test::registry());
+  EXPECT_EQ(count(*out, "ForceSensor"), 0);
+  EXPECT_EQ(count(*out, "BondSpring"), 1);
+  EXPECT_NE(out->document_as_run.find("<ForceSensor> (line 7) left out: if=0"), std::string::npos)
+      << out->document_as_run;
+  expect_input_error(xml, {7, "ForceSensor", "if", {"bad number 'x'", "(from --set sensor=x)"}}, {{"sensor", "x"}});
+  std::string schema;
+  ASSERT_EQ(test::run_myodem("schema", &schema), 0);
+  const auto sensor = schema.find("<xs:element name=\"ForceSensor\">");
+  ASSERT_NE(sensor, std::string::npos);
+  EXPECT_NE(schema.find("<xs:attribute name=\"if\"", sensor), std::string::npos);
+}
+
 // a bad value that came from --set says so (the file has a good one)
 TEST(XmlErrors, BadNumberFromTheCommandLineSaysSo) {
   expect_input_error(R"(<Experiment format="1">
