@@ -174,14 +174,12 @@ void Simulation::settle_threads() {
   if (requested <= 1 || grain == 0) return;
   const std::size_t elements = model_.element_count();
   if (elements >= 2 * grain) return;  // each loop decides (Context::threads_for)
-  const int used = 1;
-  context_.threads = used;
-  record_.threads = used;
+  context_.threads = record_.threads = 1;
   if (options_.progress)
     std::fprintf(options_.progress,
                  "note: --threads %d: the model has %zu elements, too few to share between threads (at least %zu "
-                 "a thread, --parallel-grain); running on %d\n",
-                 requested, elements, grain, used);
+                 "a thread, --parallel-grain); running on 1\n",
+                 requested, elements, grain);
 }
 
 void Simulation::run_build_step(std::size_t index) {

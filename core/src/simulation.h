@@ -93,8 +93,8 @@ struct RunRecord {
 };
 
 // the default of RunOptions::parallel_grain (bench/README.md, "Threads
-// inside a run": where a second thread starts to pay)
-inline constexpr std::size_t kParallelGrain = 4096;
+// inside a run": where a second thread starts to pay): the SDK's
+inline constexpr std::size_t kParallelGrain = kDefaultParallelGrain;
 
 struct RunOptions {
   std::filesystem::path run_dir;  // must exist; experiment.xml, run.json go here

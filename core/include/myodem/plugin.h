@@ -65,6 +65,9 @@ class ContactList {
 };
 
 // What the current time step looks like to a plugin.
+// The default of Context::parallel_grain (and of myodem run --parallel-grain)
+inline constexpr std::size_t kDefaultParallelGrain = 4096;
+
 struct Context {
   Context(Model& model_, ContactList& contacts_) : model(model_), contacts(contacts_) {}
   Model& model;
@@ -101,7 +104,7 @@ struct Context {
   // a loop to a second thread and back costs microseconds (the cache lines
   // it reads and writes move between the cores), more than the few
   // thousand items it would save (bench/README.md, "Threads inside a run").
-  std::size_t parallel_grain = 4096;
+  std::size_t parallel_grain = kDefaultParallelGrain;
 
   // Threads worth a loop of `items`: `threads`, or fewer so that each gets
   // at least `parallel_grain` items (at least 1). Decide it in init().
