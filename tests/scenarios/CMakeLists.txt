@@ -13,3 +13,14 @@ if(Python3_Interpreter_FOUND)
     LABELS scenarios
     PASS_REGULAR_EXPRESSION "--set no_such_param=1: no scenario run here has a Param 'no_such_param'.*nothing was run")
 endif()
+
+# scripts/fiber_strain_profile.py counts the overstretched fiber springs of a
+# localised chain as ActiveFiberLaw does, bins every spring once, and refuses
+# an unknown family
+if(Python3_Interpreter_FOUND)
+  add_test(NAME scripts.fiber_strain_profile
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/fiber_strain_profile_check.py
+            --myodem $<TARGET_FILE:myodem> --source ${PROJECT_SOURCE_DIR}
+            --work ${CMAKE_CURRENT_BINARY_DIR}/fiber_strain_profile)
+  set_tests_properties(scripts.fiber_strain_profile PROPERTIES LABELS scenarios)
+endif()
