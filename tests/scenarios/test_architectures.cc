@@ -9,6 +9,8 @@
 // than the oblique one; the pennate MTC's force falls from 20 to 30 to 40
 // degrees. The ordering that does not hold yet (10 > 20 degrees) and the
 // paper's values are not asserted (xml_scenarios/README.md).
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "test_support.h"
@@ -53,6 +55,24 @@ TEST(Architectures, Figure8aOrderingHolds) {
   EXPECT_LT(aligned, 16 * kFmax);
   // not only ordered: the cylinder loses a clear part of the angled box's force
   EXPECT_LT(cylinder, 0.85 * angled);
+}
+
+// The parallelepipeds lose force only because their tendon (6.7 mm) is
+// narrower than the muscle (12.1 mm): the fibers outside its footprint pass
+// their force through the ECM to the fibers above it (xml_scenarios/README.md,
+// "Where the aligned parallelepiped loses its force"). With a tendon as wide
+// as the muscle every fiber pulls on it directly, and the closed form holds:
+// F = fibers x Fmax x cos(angle), less the tendons' compliance. Measured at
+// 16 fibers: 4.799 N aligned (0.9998 of 16 x Fmax), 4.507 N at 20 degrees
+// (0.9992 of 16 x Fmax x cos 20); with the default tendon 4.701 / 4.463 N.
+TEST(Architectures, TendonAsWideAsTheMuscleGivesTheParallelBound) {
+  test::TempDir wide_dir{"arch_wide_tendon"}, narrow_dir{"arch_narrow_tendon"}, angled_dir{"arch_wide_angled"};
+  const std::map<std::string, std::string> wide = {{"fibers", "16"}, {"tendon_width", "12.1e-3"}};
+  const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", wide, 16, 0.995, wide_dir);
+  const double narrow = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, 0.9, narrow_dir);
+  EXPECT_LT(narrow, 0.99 * aligned);
+  const double angled = max_isometric("mtc_parallelepiped_angled.xml", wide, 16, 0.9, angled_dir);
+  EXPECT_NEAR(angled / (std::cos(20.0 * M_PI / 180.0) * 16 * kFmax), 1.0, 0.005);
 }
 
 // The upright construction (fibers clipped by the box's sides, most ending
