@@ -10,26 +10,38 @@ At 0% strain every fiber spring starts at the peak of equation 1, where a
 chain in series is only marginally stable: springs pushed past the peak
 overstretch past lc (dl > lc_ratio l0, no active force: "popped") while the
 rest of their fiber shortens (xml_scenarios/README.md, "localisation").
-This script says where those springs are. Position 0 is the fiber's first
-element (BuildEquivalentMTC and BuildPennateMTC add each fiber from its
-bottom end up), 1 its last; each fiber's springs are ordered by their
-elements' indices in the model.
+This script says where those springs are. Each fiber's springs are the
+bonds of the family that join two of its elements; they are walked as a
+chain from the fiber's end with the lower initial z (position 0) to the
+other (position 1), whatever the builder's numbering.
 
-Writes, in --out (default: the run folder, or the snapshot's folder):
+A run folder's snapshot is the last one of the .pvd series its VtkWriter
+wrote (in any sub-folder), and the overstretch threshold is its
+ActiveFiberLaw's lc_ratio for that family (experiment.xml), unless
+--lc-ratio is given (default 0.56).
+
+Writes, in --out (default: the run folder, or the snapshot's folder),
+replacing earlier ones:
   fiber_strain_profile.csv   one row per bin: springs, overstretched
-                             fraction, mean strain, 10th / 90th percentile
-  fiber_strain_profile.png   the overstretched fraction and the mean strain
-                             against the position (gnuplot)
-and prints a summary: springs, fibers, the overstretched fraction, and how
-many springs each fiber has overstretched.
+                             fraction, mean and median strain, 10th / 90th
+                             percentile (empty cells for an empty bin)
+  fiber_strain_springs.csv   every spring: its fiber, its index along the
+                             fiber from position 0, its position, its strain
+  fiber_strain_profile.png   the overstretched fraction (top) and the
+                             median strain with the 10th-90th percentile
+                             band (bottom) against the position (gnuplot,
+                             from fiber_strain_profile.gp)
+and prints a summary: springs, fibers, springs a fiber, the overstretched
+fraction, and how many springs each fiber has overstretched.
 
 Needs a snapshot with the per-element field `fiber` and the per-bond fields
-`bond_family` and `bond_strain` (VtkWriter writes them) in its binary
-format. Python's standard library only (no numpy).
+`bond_family` and `bond_strain` (VtkWriter writes them), binary or ascii.
+Python's standard library only (no numpy).
 """
 import argparse
 import array
 import base64
+import binascii
 import csv
 import glob
 import os
@@ -37,6 +49,7 @@ import re
 import struct
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 
 from argtypes import positive_int
 
@@ -50,17 +63,43 @@ def fail(message):
 
 
 def last_snapshot(folder):
-    """The run folder's last VTK snapshot (by its number)."""
-    files = sorted(glob.glob(os.path.join(folder, "vtk", "*.vtp")) + glob.glob(os.path.join(folder, "*.vtp")))
-    if not files:
-        fail(f"{folder}: no VTK snapshot (vtk/*.vtp): run the experiment with a VtkWriter")
-    return files[-1]
+    """The run folder's last VTK snapshot: the last data set of the .pvd series
+    its VtkWriter wrote (time order), in the folder or one level below."""
+    series = sorted(glob.glob(os.path.join(folder, "*.pvd")) + glob.glob(os.path.join(folder, "*", "*.pvd")))
+    if not series:
+        fail(f"{folder}: no VTK series (*.pvd) here or in a sub-folder: give a snapshot (.vtp), "
+             "or run the experiment with a VtkWriter")
+    if len(series) > 1:
+        fail(f"{folder}: several VTK series ({', '.join(os.path.relpath(f, folder) for f in series)}): "
+             "give the snapshot (.vtp) to read")
+    try:
+        files = [d.get("file") for d in ET.parse(series[0]).getroot().iter("DataSet")]
+    except ET.ParseError as e:
+        fail(f"{series[0]}: not a readable .pvd: {e}")
+    if not files or not files[-1]:
+        fail(f"{series[0]}: the series has no snapshot")
+    return os.path.join(os.path.dirname(series[0]), files[-1])
+
+
+def lc_ratio_of_run(folder, family):
+    """lc_ratio of the run's ActiveFiberLaw on `family` (experiment.xml), or None."""
+    try:
+        root = ET.parse(os.path.join(folder, "experiment.xml")).getroot()
+    except (OSError, ET.ParseError):
+        return None
+    for law in root.iter("ActiveFiberLaw"):
+        if law.get("family", "fiber") == family:
+            try:
+                return float(law.get("lc_ratio", "0.56"))
+            except ValueError:
+                return None
+    return None
 
 
 def read_vtp(path):
     """Arrays of a VtkWriter .vtp file, by (section, name); field data by name."""
     try:
-        text = open(path, "rb").read().decode("ascii")
+        text = open(path, "rb").read().decode("utf-8")
     except (OSError, UnicodeDecodeError) as e:
         fail(f"{path}: cannot read: {e}")
     header = re.search(r'<VTKFile[^>]*header_type="(\w+)"', text)
@@ -86,9 +125,14 @@ def read_vtp(path):
         if form == "ascii":
             values.extend(int(v) if TYPES[kind] not in "fd" else float(v) for v in data.split())
         elif form == "binary":
-            raw = base64.b64decode(data)
-            size = struct.unpack(header_format, raw[:header_size])[0]
-            values.frombytes(raw[header_size:header_size + size])
+            try:
+                raw = base64.b64decode(data, validate=True)
+                size = struct.unpack(header_format, raw[:header_size])[0]
+                if size > len(raw) - header_size or size % values.itemsize:
+                    raise ValueError(f"the header says {size} bytes, the data hold {len(raw) - header_size}")
+                values.frombytes(raw[header_size:header_size + size])
+            except (binascii.Error, struct.error, ValueError) as e:
+                fail(f"{path}: DataArray '{name}': unreadable binary data ({e})")
             if sys.byteorder != "little":
                 values.byteswap()
         else:
@@ -107,70 +151,107 @@ def percentile(sorted_values, q):
     return sorted_values[i]
 
 
+def fiber_chains(path, connectivity, verts, bond_family, bond_strain, fiber_of, z0, family, family_name):
+    """Each fiber's springs of `family` as a chain: {fiber: [strain, ...]} from the
+    end with the lower initial z to the other; bonds of the family that do not
+    join two elements of one fiber are counted and left out."""
+    springs = {}
+    other = 0
+    for b in range(len(connectivity) // 2):
+        if bond_family[verts + b] != family:
+            continue
+        i, j = connectivity[2 * b], connectivity[2 * b + 1]
+        if fiber_of[i] < 0 or fiber_of[i] != fiber_of[j]:
+            other += 1
+            continue
+        springs.setdefault(fiber_of[i], []).append((i, j, bond_strain[verts + b]))
+    chains = {}
+    for fiber, bonds in springs.items():
+        neighbours = {}
+        for i, j, strain in bonds:
+            neighbours.setdefault(i, []).append((j, strain))
+            neighbours.setdefault(j, []).append((i, strain))
+        ends = [e for e, n in neighbours.items() if len(n) == 1]
+        if len(ends) != 2 or any(len(n) > 2 for n in neighbours.values()):
+            fail(f"{path}: the '{family_name}' springs of fiber {fiber} are not one chain "
+                 f"({len(bonds)} springs, {len(ends)} ends)")
+        element = min(ends, key=lambda e: (z0[e], e))
+        previous, chain = None, []
+        while True:
+            step = [(n, strain) for n, strain in neighbours[element] if n != previous]
+            if not step:
+                break
+            previous, (element, strain) = element, step[0]
+            chain.append(strain)
+        if len(chain) != len(bonds):
+            fail(f"{path}: the '{family_name}' springs of fiber {fiber} are not one chain")
+        chains[fiber] = chain
+    return chains, other
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("source", help="a run folder (its last vtk/*.vtp) or a .vtp snapshot")
+    parser.add_argument("source", help="a run folder (the last snapshot of its VTK series) or a .vtp snapshot")
     parser.add_argument("--family", default="fiber", help="bond family of the fiber springs (default fiber)")
-    parser.add_argument("--lc-ratio", type=float, default=0.56,
-                        help="lc / l0 of ActiveFiberLaw: a spring with strain above it is overstretched (0.56)")
+    parser.add_argument("--lc-ratio", type=float,
+                        help="lc / l0: a spring with a strain above it is overstretched (default: the run's "
+                             "ActiveFiberLaw lc_ratio for the family, else 0.56)")
     parser.add_argument("--bins", type=positive_int,
-                        help="bins along the fiber (default: 50, or the fewest springs a fiber has if fewer, "
-                             "so that no bin is empty)")
+                        help="bins along the fiber (default: 50, or the median springs a fiber if fewer)")
     parser.add_argument("--out", help="folder for the table and the chart (default: beside the source)")
-    parser.add_argument("--title", help="chart title (default: the source's path)")
+    parser.add_argument("--title", help="chart title (default: the snapshot's path)")
     args = parser.parse_args()
 
     if os.path.isdir(args.source):
         path = last_snapshot(args.source)
         out = args.out or args.source
+        run_folder = args.source
     elif os.path.isfile(args.source):
         path = args.source
         out = args.out or os.path.dirname(os.path.abspath(path))
+        run_folder = os.path.dirname(os.path.dirname(os.path.abspath(path)))
     else:
         fail(f"{args.source}: no such run folder or snapshot")
+    lc_ratio = args.lc_ratio
+    if lc_ratio is None:
+        lc_ratio = lc_ratio_of_run(run_folder, args.family) or 0.56
     arrays, field = read_vtp(path)
-    for key in [("Lines", "connectivity"), ("CellData", "bond_family"), ("CellData", "bond_strain"),
-                ("PointData", "fiber")]:
+    for key in [("Points", "Points"), ("PointData", "displacement"), ("Lines", "connectivity"),
+                ("CellData", "bond_family"), ("CellData", "bond_strain"), ("PointData", "fiber")]:
         if key not in arrays:
             fail(f"{path}: no {key[0]} array '{key[1]}' (a VtkWriter snapshot with bonds is needed)")
     families = {name.split(":", 1)[1]: int(v[0]) for name, v in field.items() if name.startswith("bond_family:")}
     if args.family not in families:
         fail(f"{path}: no bond family '{args.family}' (it has: {', '.join(sorted(families)) or 'none'})")
-    family = families[args.family]
 
     connectivity = arrays[("Lines", "connectivity")]
     verts = len(arrays.get(("Verts", "offsets"), []))  # cell data holds the vertices first, then the lines
-    bond_family = arrays[("CellData", "bond_family")]
-    bond_strain = arrays[("CellData", "bond_strain")]
-    fiber_of = arrays[("PointData", "fiber")]
     lines = len(connectivity) // 2
-    if len(bond_family) != verts + lines or len(bond_strain) != verts + lines:
-        fail(f"{path}: {len(bond_family)} bond values for {verts} vertices and {lines} lines")
+    for name in ("bond_family", "bond_strain"):
+        if len(arrays[("CellData", name)]) != verts + lines:
+            fail(f"{path}: cell array '{name}' has {len(arrays[('CellData', name)])} values "
+                 f"for {verts} vertices and {lines} lines")
+    points, displacement = arrays[("Points", "Points")], arrays[("PointData", "displacement")]
+    z0 = [points[3 * e + 2] - displacement[3 * e + 2] for e in range(len(points) // 3)]
+    chains, other = fiber_chains(path, connectivity, verts, arrays[("CellData", "bond_family")],
+                                 arrays[("CellData", "bond_strain")], arrays[("PointData", "fiber")], z0,
+                                 families[args.family], args.family)
+    if not chains:
+        fail(f"{path}: family '{args.family}' has no spring between two elements of one fiber")
 
-    per_fiber = {}
-    for b in range(lines):
-        if bond_family[verts + b] != family:
-            continue
-        i, j = connectivity[2 * b], connectivity[2 * b + 1]
-        per_fiber.setdefault(fiber_of[i], []).append((min(i, j), bond_strain[verts + b]))
-    per_fiber.pop(-1, None)
-    if not per_fiber:
-        fail(f"{path}: family '{args.family}' has no spring between elements of a fiber")
-
+    lengths = sorted(len(c) for c in chains.values())
     if args.bins is None:
-        args.bins = min(50, min(len(springs) for springs in per_fiber.values()))
+        args.bins = min(50, lengths[len(lengths) // 2])
     bins = [[] for _ in range(args.bins)]
     popped_per_fiber = []
     total = popped = 0
-    for springs in per_fiber.values():
-        springs.sort()
-        n = len(springs)
+    for chain in chains.values():
+        n = len(chain)
         count = 0
-        for k, (_, strain) in enumerate(springs):
-            position = (k + 0.5) / n
-            bins[min(args.bins - 1, int(position * args.bins))].append(strain)
-            if strain > args.lc_ratio:
+        for k, strain in enumerate(chain):
+            bins[min(args.bins - 1, int((k + 0.5) / n * args.bins))].append(strain)
+            if strain > lc_ratio:
                 count += 1
         popped_per_fiber.append(count)
         total += n
@@ -181,45 +262,72 @@ def main():
     with open(table, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["position [1]", "springs", "overstretched_fraction [1]", "mean_strain [1]",
-                    "strain_p10 [1]", "strain_p90 [1]"])
+                    "median_strain [1]", "strain_p10 [1]", "strain_p90 [1]"])
         for k, values in enumerate(bins):
-            values.sort()
-            over = sum(1 for v in values if v > args.lc_ratio)
-            mean = sum(values) / len(values) if values else float("nan")
-            w.writerow([f"{(k + 0.5) / args.bins:.4f}", len(values),
-                        f"{over / len(values):.6g}" if values else "nan", f"{mean:.6g}",
-                        f"{percentile(values, 0.1):.6g}", f"{percentile(values, 0.9):.6g}"])
+            row = [f"{(k + 0.5) / args.bins:.4f}", len(values)]
+            if values:
+                values.sort()
+                over = sum(1 for v in values if v > lc_ratio)
+                row += [f"{over / len(values):.6g}", f"{sum(values) / len(values):.6g}",
+                        f"{percentile(values, 0.5):.6g}", f"{percentile(values, 0.1):.6g}",
+                        f"{percentile(values, 0.9):.6g}"]
+            else:
+                row += [""] * 5
+            w.writerow(row)
+
+    springs_table = os.path.join(out, "fiber_strain_springs.csv")
+    with open(springs_table, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["fiber", "spring", "position [1]", "strain [1]"])
+        for fiber in sorted(chains):
+            n = len(chains[fiber])
+            for k, strain in enumerate(chains[fiber]):
+                w.writerow([fiber, k, f"{(k + 0.5) / n:.6g}", f"{strain:.9g}"])
 
     popped_per_fiber.sort()
     print(f"snapshot: {path}")
-    print(f"family '{args.family}': {total} springs in {len(per_fiber)} fibers, "
-          f"{popped} overstretched (strain > {args.lc_ratio:g}: {100.0 * popped / total:.1f}%)")
+    print(f"family '{args.family}': {total} springs in {len(chains)} fibers "
+          f"({lengths[0]} to {lengths[-1]} a fiber), {popped} overstretched "
+          f"(strain > {lc_ratio:g}: {100.0 * popped / total:.1f}%)")
     print(f"overstretched springs a fiber: min {popped_per_fiber[0]}, "
           f"median {popped_per_fiber[len(popped_per_fiber) // 2]}, max {popped_per_fiber[-1]}; "
           f"fibers without any: {sum(1 for c in popped_per_fiber if c == 0)}")
+    if other:
+        print(f"({other} springs of the family do not join two elements of one fiber: left out)")
     print(f"table: {table}")
+    print(f"each spring: {springs_table}")
 
     title = (args.title or os.path.abspath(path)).replace('"', "'")
     script = os.path.join(out, "fiber_strain_profile.gp")
     with open(script, "w") as f:
-        f.write(f"""set terminal pngcairo size 900,520 font ",11"
+        f.write(f"""set terminal pngcairo size 900,640 font ",11"
 set output "fiber_strain_profile.png"
 set datafile separator ","
-set key outside bottom center horizontal
-set bmargin 5
-set title "{title}" noenhanced
-set xlabel "position along the fiber (0 = first element, 1 = last)"
-set ylabel "fiber springs overstretched (strain > {args.lc_ratio:g})"
-set y2label "fiber spring strain"
+set datafile missing ""
+set multiplot layout 2,1 title "{title}" noenhanced
 set xrange [0:1]
-set yrange [0:1]
-set ytics nomirror
-set y2tics
 set grid
-set arrow from 0, second 0 to 1, second 0 nohead dt 2 lc rgb "#2c3e50"
-plot "fiber_strain_profile.csv" using 1:3 skip 1 with boxes fill solid 0.35 lc rgb "#c0392b" title "overstretched fraction", \\
-     "" using 1:4 skip 1 axes x1y2 with linespoints pt 7 ps 0.5 lc rgb "#2c3e50" title "mean strain", \\
-     "" using 1:5:6 skip 1 axes x1y2 with filledcurves fs transparent solid 0.15 lc rgb "#2c3e50" title "10th-90th percentile"
+set lmargin 12
+set rmargin 4
+set style fill solid 0.35
+set boxwidth {1.0 / args.bins:.6g} absolute
+set yrange [0:1]
+set ylabel "overstretched\\n(strain > {lc_ratio:g})"
+set format x ""
+set tmargin 2
+set bmargin 1
+plot "fiber_strain_profile.csv" using 1:3 skip 1 with boxes lc rgb "#c0392b" notitle
+set format x "%g"
+set autoscale y
+set ylabel "fiber spring strain"
+set xlabel "position along the fiber (0 = its end with the lower initial z, 1 = the other)"
+set tmargin 1
+set bmargin 5
+set key outside bottom center horizontal
+plot "fiber_strain_profile.csv" using 1:6:7 skip 1 with filledcurves fs transparent solid 0.2 lc rgb "#2c3e50" title "10th-90th percentile", \\
+     "" using 1:5 skip 1 with linespoints pt 7 ps 0.5 lc rgb "#2c3e50" title "median strain", \\
+     0 with lines dt 2 lc rgb "#7f8c8d" notitle
+unset multiplot
 """)
     try:
         subprocess.run(["gnuplot", os.path.basename(script)], cwd=out, check=True)

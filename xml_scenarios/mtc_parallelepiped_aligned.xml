@@ -12,7 +12,7 @@
 <Experiment format="1" name="mtc_parallelepiped_aligned" out_dir="runs" damping="${damping}" mass_scaling="${mass_scaling}">
   <Param name="angle" value="0" unit="deg" doc="fiber angle to the MTC axis"/>
   <Param name="fibers" value="400" unit="1" doc="number of fibers (400 in the paper)"/>
-  <Param name="tendon_width" value="6.7e-3" unit="m" doc="width of the tendons (the paper's 6.7 mm, narrower than the 12.1 mm muscle: the fibers outside its footprint reach it through the ECM; xml_scenarios/README.md, 'Where the aligned parallelepiped loses its force')"/>
+  <Param name="tendon_width" value="6.7e-3" unit="m" doc="width of the tendons (the paper's 6.7 mm, narrower than the 12.1 mm muscle: the fibers' end zones then localise at the paper's resolution; 12.1e-3 takes that out; xml_scenarios/README.md, 'Why at the ends')"/>
   <Param name="element_radius" value="0" unit="m" doc="sphere radius (0: half the fiber spacing)"/>
   <Param name="title" value="Parallelepiped, aligned fibers" doc="plot title"/>
   <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>

@@ -57,14 +57,19 @@ TEST(Architectures, Figure8aOrderingHolds) {
   EXPECT_LT(cylinder, 0.85 * angled);
 }
 
-// The parallelepipeds lose force only because their tendon (6.7 mm) is
-// narrower than the muscle (12.1 mm): the fibers outside its footprint pass
-// their force through the ECM to the fibers above it (xml_scenarios/README.md,
-// "Where the aligned parallelepiped loses its force"). With a tendon as wide
-// as the muscle every fiber pulls on it directly, and the closed form holds:
+// The parallelepipeds lose force with their tendon (6.7 mm) narrower than
+// the muscle (12.1 mm): the fibers outside its footprint are held by long
+// junction bonds to its edge, and at the paper's resolution the fibers' end
+// zones localise (xml_scenarios/README.md, "Why at the ends"). With a tendon
+// as wide as the muscle every fiber ends on it and the closed form holds:
 // F = fibers x Fmax x cos(angle), less the tendons' compliance. Measured at
-// 16 fibers: 4.799 N aligned (0.9998 of 16 x Fmax), 4.507 N at 20 degrees
-// (0.9992 of 16 x Fmax x cos 20); with the default tendon 4.701 / 4.463 N.
+// 16 fibers (deterministic runs, net forces below 10 mN): 4.799 N aligned
+// (0.9998 of 16 x Fmax), 4.507 N at 20 degrees (0.9992 of 16 x Fmax x cos 20);
+// with the default tendon 4.701 N (0.9795). The margins (at most 0.5% below
+// the bound, measured 0.02%; the narrow tendon at least 1% weaker, measured
+// 2%; the angled box within 0.5% of its bound, measured 0.08%) leave room for
+// rounding and protocol changes, and still fail if tendon_width does not
+// reach the builder (the wide runs would then give 0.979 / 0.930).
 TEST(Architectures, TendonAsWideAsTheMuscleGivesTheParallelBound) {
   test::TempDir wide_dir{"arch_wide_tendon"}, narrow_dir{"arch_narrow_tendon"}, angled_dir{"arch_wide_angled"};
   const std::map<std::string, std::string> wide = {{"fibers", "16"}, {"tendon_width", "12.1e-3"}};
