@@ -17,20 +17,25 @@ other (position 1), whatever the builder's numbering.
 
 A run folder's snapshot is the last one of the .pvd series its VtkWriter
 wrote (in any sub-folder), and the overstretch threshold is its
-ActiveFiberLaw's lc_ratio for that family (experiment.xml), unless
---lc-ratio is given (default 0.56).
+ActiveFiberLaw's lc_ratio for that family (the experiment.xml of the run
+folder, or of the nearest folder above a snapshot given by its path),
+unless --lc-ratio is given (default 0.56).
 
 Writes, in --out (default: the run folder, or the snapshot's folder),
 replacing earlier ones:
   fiber_strain_profile.csv   one row per bin: springs, overstretched
                              fraction, mean and median strain, 10th / 90th
-                             percentile (empty cells for an empty bin)
+                             percentile, and the median strain of the
+                             overstretched springs and of the others (empty
+                             cells where a bin or a group is empty)
   fiber_strain_springs.csv   every spring: its fiber, its index along the
                              fiber from position 0, its position, its strain
   fiber_strain_profile.png   the overstretched fraction (top) and the
-                             median strain with the 10th-90th percentile
-                             band (bottom) against the position (gnuplot,
-                             from fiber_strain_profile.gp)
+                             median strain of the overstretched springs and
+                             of the others (bottom; one median of both would
+                             jump between the two groups where about half
+                             are overstretched) against the position
+                             (gnuplot, from fiber_strain_profile.gp)
 and prints a summary: springs, fibers, springs a fiber, the overstretched
 fraction, and how many springs each fiber has overstretched.
 
@@ -64,10 +69,10 @@ def fail(message):
 
 def last_snapshot(folder):
     """The run folder's last VTK snapshot: the last data set of the .pvd series
-    its VtkWriter wrote (time order), in the folder or one level below."""
-    series = sorted(glob.glob(os.path.join(folder, "*.pvd")) + glob.glob(os.path.join(folder, "*", "*.pvd")))
+    its VtkWriter wrote (time order), in the folder or below."""
+    series = sorted(glob.glob(os.path.join(glob.escape(folder), "**", "*.pvd"), recursive=True))
     if not series:
-        fail(f"{folder}: no VTK series (*.pvd) here or in a sub-folder: give a snapshot (.vtp), "
+        fail(f"{folder}: no VTK series (*.pvd) in it or below: give a snapshot (.vtp), "
              "or run the experiment with a VtkWriter")
     if len(series) > 1:
         fail(f"{folder}: several VTK series ({', '.join(os.path.relpath(f, folder) for f in series)}): "
@@ -210,7 +215,12 @@ def main():
     elif os.path.isfile(args.source):
         path = args.source
         out = args.out or os.path.dirname(os.path.abspath(path))
-        run_folder = os.path.dirname(os.path.dirname(os.path.abspath(path)))
+        # the run folder holding the snapshot: the nearest one up with an experiment.xml
+        run_folder = os.path.dirname(os.path.abspath(path))
+        for _ in range(4):
+            if os.path.isfile(os.path.join(run_folder, "experiment.xml")):
+                break
+            run_folder = os.path.dirname(run_folder)
     else:
         fail(f"{args.source}: no such run folder or snapshot")
     lc_ratio = args.lc_ratio
@@ -262,17 +272,22 @@ def main():
     with open(table, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["position [1]", "springs", "overstretched_fraction [1]", "mean_strain [1]",
-                    "median_strain [1]", "strain_p10 [1]", "strain_p90 [1]"])
+                    "median_strain [1]", "strain_p10 [1]", "strain_p90 [1]",
+                    "median_strain_overstretched [1]", "median_strain_others [1]"])
         for k, values in enumerate(bins):
             row = [f"{(k + 0.5) / args.bins:.4f}", len(values)]
             if values:
                 values.sort()
                 over = sum(1 for v in values if v > lc_ratio)
+                popped_values = [v for v in values if v > lc_ratio]
+                others = [v for v in values if v <= lc_ratio]
                 row += [f"{over / len(values):.6g}", f"{sum(values) / len(values):.6g}",
                         f"{percentile(values, 0.5):.6g}", f"{percentile(values, 0.1):.6g}",
-                        f"{percentile(values, 0.9):.6g}"]
+                        f"{percentile(values, 0.9):.6g}",
+                        f"{percentile(popped_values, 0.5):.6g}" if popped_values else "",
+                        f"{percentile(others, 0.5):.6g}" if others else ""]
             else:
-                row += [""] * 5
+                row += [""] * 7
             w.writerow(row)
 
     springs_table = os.path.join(out, "fiber_strain_springs.csv")
@@ -297,6 +312,14 @@ def main():
     print(f"table: {table}")
     print(f"each spring: {springs_table}")
 
+    curves = []  # a group no bin has is left out (gnuplot warns about a column without points)
+    if popped:
+        curves.append('"fiber_strain_profile.csv" using 1:8 skip 1 with points pt 7 ps 0.7 lc rgb "#c0392b" '
+                      'title "median of the overstretched springs"')
+    if popped < total:
+        curves.append('"fiber_strain_profile.csv" using 1:9 skip 1 with linespoints pt 7 ps 0.5 lc rgb "#2c3e50" '
+                      'title "median of the others"')
+    curves.append('0 with lines dt 2 lc rgb "#7f8c8d" notitle')
     title = (args.title or os.path.abspath(path)).replace('"', "'")
     script = os.path.join(out, "fiber_strain_profile.gp")
     with open(script, "w") as f:
@@ -324,9 +347,7 @@ set xlabel "position along the fiber (0 = its end with the lower initial z, 1 = 
 set tmargin 1
 set bmargin 5
 set key outside bottom center horizontal
-plot "fiber_strain_profile.csv" using 1:6:7 skip 1 with filledcurves fs transparent solid 0.2 lc rgb "#2c3e50" title "10th-90th percentile", \\
-     "" using 1:5 skip 1 with linespoints pt 7 ps 0.5 lc rgb "#2c3e50" title "median strain", \\
-     0 with lines dt 2 lc rgb "#7f8c8d" notitle
+plot {", ".join(curves)}
 unset multiplot
 """)
     try:

@@ -13,7 +13,7 @@
   <Param name="angle" value="20" unit="deg" doc="fiber angle to the MTC axis"/>
   <Param name="construction" value="oblique" doc="oblique (the shape sheared along the fibers, every fiber from tendon to tendon) or upright (the shape along z, the fibers a tilted lattice clipped by it: most end on the epimysium of the sides); xml_scenarios/README.md"/>
   <Param name="fibers" value="400" unit="1" doc="number of fibers (400 in the paper)"/>
-  <Param name="tendon_width" value="6.7e-3" unit="m" doc="width of the tendons (the paper's 6.7 mm, narrower than the 12.1 mm muscle: the fibers' end zones then localise at the paper's resolution; 12.1e-3 takes that out; xml_scenarios/README.md, 'Why at the ends')"/>
+  <Param name="tendon_width" value="6.7e-3" unit="m" doc="width of the tendons (the paper's 6.7 mm, narrower than the 12.1 mm muscle: the fibers' end zones then localise at the paper's resolution; 12.1e-3 takes that out (measured with the oblique construction); xml_scenarios/README.md, 'Why at the ends')"/>
   <Param name="element_radius" value="0" unit="m" doc="sphere radius (0: half the fiber spacing)"/>
   <Param name="title" value="Parallelepiped, fibers at ${angle} deg (${construction})" doc="plot title"/>
   <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>

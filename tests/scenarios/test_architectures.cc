@@ -65,11 +65,16 @@ TEST(Architectures, Figure8aOrderingHolds) {
 // F = fibers x Fmax x cos(angle), less the tendons' compliance. Measured at
 // 16 fibers (deterministic runs, net forces below 10 mN): 4.799 N aligned
 // (0.9998 of 16 x Fmax), 4.507 N at 20 degrees (0.9992 of 16 x Fmax x cos 20);
-// with the default tendon 4.701 N (0.9795). The margins (at most 0.5% below
-// the bound, measured 0.02%; the narrow tendon at least 1% weaker, measured
-// 2%; the angled box within 0.5% of its bound, measured 0.08%) leave room for
-// rounding and protocol changes, and still fail if tendon_width does not
-// reach the builder (the wide runs would then give 0.979 / 0.930).
+// with the default tendon 4.701 / 4.463 N (0.9793 of 16 x Fmax, 0.9895 of the
+// cos 20 bound). The margins (at most 0.5% below the bound, measured 0.02%;
+// the narrow tendon at least 1% weaker, measured 2%; the angled box within
+// 0.5% of its bound, measured 0.08%) leave room for rounding and protocol
+// changes, and still fail if tendon_width does not reach the builder (the
+// wide runs would then give 0.979 of 16 x Fmax and 0.9895 of the cos 20
+// bound). max_isometric's upper bound, 16 x Fmax (1 + 1e-9), holds here with
+// 0.02% to spare: the fast protocol ends with net forces far below 1e-8 N
+// (at the paper's resolution the relaxation's 1e-4 N tolerance, left over
+// the tendons' free elements, gave 120.04 N for 120 N).
 TEST(Architectures, TendonAsWideAsTheMuscleGivesTheParallelBound) {
   test::TempDir wide_dir{"arch_wide_tendon"}, narrow_dir{"arch_narrow_tendon"}, angled_dir{"arch_wide_angled"};
   const std::map<std::string, std::string> wide = {{"fibers", "16"}, {"tendon_width", "12.1e-3"}};
