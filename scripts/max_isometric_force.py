@@ -44,6 +44,10 @@ that declare that Param (ecm_compression to the MTCs, not to the single
 fiber), and a name no scenario declares is refused before anything runs,
 as are strain, angle and construction (the table's own: 0 strain,
 Figure 4's angles and --angles, --construction).
+The table gives, for each run, the fraction of its fiber springs left
+overstretched past lc at the end (ActiveFiberLaw's
+active.fiber.overstretched_fraction: where the fibers localised;
+scripts/fiber_strain_profile.py shows where along them).
 The exit status is 1 if a run failed (the table and the chart are still
 written, the failed rows empty).
 """
@@ -223,10 +227,13 @@ def main():
             force, message, j = future.result()
             print(f"  {name:26s} {'failed: ' + message if force is None else f'{force:.4g} N'}")
             if j is None:  # no run folder: no model either
-                rows.append((name, scenario, fibers, None, paper, "", "", float("nan"), folder))
+                rows.append((name, scenario, fibers, None, paper, "", "", float("nan"), folder, None))
             else:
+                # how much the fiber springs localised (ActiveFiberLaw: past lc, no active force)
+                last = (j.get("steps") or [{}])[-1].get("final", {})
+                over = last.get("active.fiber.overstretched_fraction")
                 rows.append((name, scenario, fibers, force, paper, j["model"]["elements"], j["model"]["bonds"],
-                             j["timings"]["wall_seconds"], folder))
+                             j["timings"]["wall_seconds"], folder, over))
     order = {job[0]: k for k, job in enumerate(jobs)}
     rows.sort(key=lambda r: order[r[0]])
 
@@ -235,8 +242,8 @@ def main():
         w = csv.writer(f)
         w.writerow(["architecture", "fibers", "elements", "bonds", "F_max [N]", "F_max / (fibers x Fmax) [1]",
                     "paper F_max [N]", "paper F_max / (paper's fibers x Fmax) [1]", "deviation of the ratio [%]",
-                    "wall time [s]", "run folder"])
-        for name, scenario, fibers, force, paper, ne, nb, wall, folder in rows:
+                    "overstretched fiber springs [%]", "wall time [s]", "run folder"])
+        for name, scenario, fibers, force, paper, ne, nb, wall, folder, over in rows:
             ratio = force / (fibers * FMAX) if force is not None else float("nan")
             paper_fibers = 1 if scenario == "single_fiber_isometric.xml" else 400
             paper_ratio = paper / (paper_fibers * FMAX) if paper is not None else float("nan")
@@ -244,7 +251,8 @@ def main():
             dev = round(dev, 1) + 0.0  # a deviation of -0.04% is 0.0, not -0.0
             w.writerow([name, fibers, ne, nb, "nan" if force is None else f"{force:.6g}", f"{ratio:.4f}",
                         "" if paper is None else paper, "" if paper is None else f"{paper_ratio:.4f}",
-                        "" if paper is None or force is None else f"{dev:+.1f}", f"{wall:.2f}",
+                        "" if paper is None or force is None else f"{dev:+.1f}",
+                        "" if over is None or force is None else f"{100.0 * over:.2f}", f"{wall:.2f}",
                         os.path.relpath(folder, args.out)])
 
     # bar chart: the ratio per architecture, ours beside the paper's

@@ -9,7 +9,9 @@ independent reading of the same snapshot.
    active.fiber.overstretched_fraction x 8 (the plugin counts from the
    positions, the script from VtkWriter's bond_strain); with 8 bins each row
    must be the strain of the spring at that place along the fiber, read here
-   from the snapshot and ordered by the springs' initial height (to 1e-5:
+   from the snapshot (with the script's own read_vtp: its decoding is
+   checked by the count against the plugin) and ordered by the springs'
+   initial height, not walked as a chain (to 1e-5:
    the table has 6 significant digits); and the springs' strains weighted by
    their rest lengths must average to the fiber's strain (within 1e-6: the
    jittered springs are not exactly collinear, a second-order difference).
