@@ -278,10 +278,9 @@ def main():
             row = [f"{(k + 0.5) / args.bins:.4f}", len(values)]
             if values:
                 values.sort()
-                over = sum(1 for v in values if v > lc_ratio)
                 popped_values = [v for v in values if v > lc_ratio]
-                others = [v for v in values if v <= lc_ratio]
-                row += [f"{over / len(values):.6g}", f"{sum(values) / len(values):.6g}",
+                others = values[:len(values) - len(popped_values)]  # sorted: the overstretched are last
+                row += [f"{len(popped_values) / len(values):.6g}", f"{sum(values) / len(values):.6g}",
                         f"{percentile(values, 0.5):.6g}", f"{percentile(values, 0.1):.6g}",
                         f"{percentile(values, 0.9):.6g}",
                         f"{percentile(popped_values, 0.5):.6g}" if popped_values else "",
