@@ -6,7 +6,7 @@
 // that are zero: F_passive at 0%), for the single fiber and for a coarse
 // pennate MTC (24 fibers, 1,028 elements; Newton does not converge on it,
 // see README.md, so mass scaling, time-scaled ramps and dynamic relaxation
-// are checked there).
+// are checked there; at -10%, where that MTC is slack, within 1% + 10 mN).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -95,17 +95,23 @@ INSTANTIATE_TEST_SUITE_P(SingleFiber, QuasiStatic, ::testing::Values(-0.1, 0.0, 
 
 // The coarse pennate MTC (20 degrees), damping 200 1/s (its default).
 // Reference: physical masses, 50 ms stretch, 100 ms settles, 100 ms ramp
-// (about 840,000 steps of 0.42 us, ~20 s a point). At -10% the MTC is slack
-// and both forces are near zero (a few mN) and depend on the path: the
-// tolerance is 1% plus 1% of the model's force scale, 24 fibers x 0.3 N
-// (72 mN). The model has several equilibria
-// near each other (F_passive at +10% lands between 28.43 and 28.88 N
+// (about 840,000 steps of 0.42 us, ~20 s a point). At 0 and +10% the
+// forces (5.4 N, 29 N) must agree within 1%. At -10% the MTC is slack and
+// both forces are near zero (the reference's F_global 3.6 mN) and depend on
+// the path: there the tolerance is 1% plus 10 mN, the residual-force guard
+// of the fast protocols (0.14% of the force scale, 24 fibers x 0.3 N;
+// measured 2026-12-23: mass scaling 0.6 mN, relaxation 1.2 mN, the
+// time-scaled ramp below 2.1 mN; with 50 ms settles instead of 100 the
+// time-scaled ramp ended at 46.8 mN, its guard passing). The model has
+// several equilibria near each other (F_passive at +10% lands between 28.43 and 28.88 N
 // depending on the path, each with residual forces below 1e-4 N; see
 // xml_scenarios/README.md), so the faster protocols below are chosen to
 // follow the reference's path, and this test also guards that.
 const std::map<std::string, std::string> kCoarsePennate = {
     {"fibers", "24"}, {"element_radius", "1e-3"}, {"aponeurosis_layers", "1"}, {"finger_length", "1"}};
-constexpr double kPennateFloor = 1e-2 * 24 * 0.3;  // N
+// the absolute part of the tolerance: 10 mN where the MTC is slack (-10%),
+// none elsewhere
+double pennate_floor(double strain) { return strain < -0.05 ? 1e-2 : 1e-9; }  // N
 
 std::map<std::string, std::string> coarse_pennate(std::map<std::string, std::string> protocol) {
   protocol.insert(kCoarsePennate.begin(), kCoarsePennate.end());
@@ -129,14 +135,14 @@ TEST_P(QuasiStaticPennate, MassScalingTimeScaledRampsAndRelaxationMatchTheDynami
   scaled["mass_scaling"] = "3e-6";  // 7 times the physical stable step
   scaled["max_residual_force"] = "1e-2";
   expect_close(reference, run_point(dir, "mass", strain, coarse_pennate(scaled), "pennate_mtc.xml"),
-               "mass scaling", kPennateFloor);
+               "mass scaling", pennate_floor(strain));
   // the guard is the residual force (0.14% of the force scale): the
   // energy ratio means little for a slack MTC (-10%), whose elastic energy
   // is near zero
-  const std::map<std::string, std::string> fast = {{"stretch_duration", "0.02"}, {"settle", "0.05"},
+  const std::map<std::string, std::string> fast = {{"stretch_duration", "0.02"}, {"settle", "0.1"},
                                                    {"ramp_duration", "0.05"}, {"max_residual_force", "1e-2"}};
   expect_close(reference, run_point(dir, "fast", strain, coarse_pennate(fast), "pennate_mtc.xml"), "time-scaled",
-               kPennateFloor);
+               pennate_floor(strain));
   // dynamic relaxation, 4 load levels a step, each to net forces below
   // 0.1 mN (1.4e-5 of the force scale)
   auto relax = kPennateReference;
@@ -144,7 +150,7 @@ TEST_P(QuasiStaticPennate, MassScalingTimeScaledRampsAndRelaxationMatchTheDynami
   relax["load_levels"] = "4";
   relax["force_tolerance"] = "1e-4";
   expect_close(reference, run_point(dir, "relax", strain, coarse_pennate(relax), "pennate_mtc.xml"), "relaxation",
-               kPennateFloor);
+               pennate_floor(strain));
 }
 
 TEST(QuasiStaticGuard, ACreepingModelFailsTheResidualForceGuard) {
@@ -165,7 +171,7 @@ INSTANTIATE_TEST_SUITE_P(CoarsePennate, QuasiStaticPennate, ::testing::Values(-0
 // A curve continued point to point (myodem sweep --continuation stretch:
 // each point starts from its neighbour's passive state, the stretch in one
 // load level) against an independent relaxed point at +10%, reached through
-// 0 and +5%; the same tolerance as above (the independent relaxation is
+// 0 and +5%; within 1%, as above (the independent relaxation is
 // itself checked against the dynamic run there). The tension side only:
 // on the compressed side the continued stretch of this coarse model from
 // -5% to -10% does not converge in 1e6 iterations (max |f| 3.3e-4 N), and
@@ -194,7 +200,7 @@ TEST(ContinuedCurve, CoarsePennateFollowsTheIndependentRelaxedPoints) {
   }
   ASSERT_EQ(continued.size(), 3u);
   const Forces independent = run_point(dir, "relax", 0.1, relax, "pennate_mtc.xml");
-  expect_close(independent, continued["0.1"], "continued to +10%", kPennateFloor);
+  expect_close(independent, continued["0.1"], "continued to +10%", pennate_floor(0.1));
 }
 
 TEST(QuasiStaticGuard, TooFastARampFailsTheRun) {
