@@ -4,6 +4,10 @@
 
 #include <cmath>
 #include <cstdint>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "ActiveFiberLaw/active_fiber_law.h"
@@ -14,9 +18,9 @@
 namespace myodem {
 namespace {
 
-// equation 1, written out independently
-double equation1(double alpha, double fmax, double dl, double l0) {
-  const double lc = 0.56 * l0;
+// equation 1, written out independently (lc = lc_ratio l0; the paper's 0.56)
+double equation1(double alpha, double fmax, double dl, double l0, double lc_ratio = 0.56) {
+  const double lc = lc_ratio * l0;
   if (dl < -lc || dl > lc) return 0.0;
   return alpha * fmax * (1.0 - (dl / lc) * (dl / lc));
 }
@@ -68,10 +72,28 @@ class PluginKernels : public ::testing::Test {
   test::TempDir dir{"laws"};
 };
 
-TEST_F(PluginKernels, ActiveFiberLawAppliesEquation1OnEachFiberSpring) {
-  auto run = test::run_experiment(test::scenario("single_fiber_isometric.xml"),
+// With the paper's fmax and lc_ratio (0.3 N, 0.56), the plugin's defaults,
+// and with other values (0.45 N, 0.4: a spring at +50% is then past lc), so
+// that a plugin ignoring either attribute fails.
+class ActiveFiberLawParameters : public PluginKernels,
+                                 public ::testing::WithParamInterface<std::pair<double, double>> {};
+
+TEST_P(ActiveFiberLawParameters, AppliesEquation1ToTheFiberSpring) {
+  const auto [fmax, lc_ratio] = GetParam();
+  // the single fiber with this lc_ratio (the scenario fixes 0.56)
+  std::ifstream in(test::scenario("single_fiber_isometric.xml"));
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string xml = text.str();
+  const std::string fixed = "lc_ratio=\"0.56\"";
+  const auto at = xml.find(fixed);
+  ASSERT_NE(at, std::string::npos) << "single_fiber_isometric.xml no longer sets " << fixed;
+  xml.replace(at, fixed.size(), "lc_ratio=\"" + std::to_string(lc_ratio) + "\"");
+  const auto file = dir / "single_fiber.xml";
+  std::ofstream(file) << xml;
+  auto run = test::run_experiment(file,
                                   {{"strain", "0"}, {"stretch_duration", "0.001"}, {"settle", "0.001"},
-                                   {"ramp_duration", "0.001"}, {"alpha_max", "0.75"}},
+                                   {"ramp_duration", "0.001"}, {"alpha_max", "0.75"}, {"fmax", std::to_string(fmax)}},
                                   dir / "run");
   ASSERT_EQ(run.record().status, "completed") << run.record().message;
   Model& model = run.model();
@@ -95,13 +117,16 @@ TEST_F(PluginKernels, ActiveFiberLawAppliesEquation1OnEachFiberSpring) {
     std::fill(s.fy.begin(), s.fy.end(), 0.0);
     std::fill(s.fz.begin(), s.fz.end(), 0.0);
     law->plugin->force(ctx);
-    const double expected = equation1(0.75, 0.3, l0 * strain, l0);
+    const double expected = equation1(0.75, fmax, l0 * strain, l0, lc_ratio);
     // contractile: pulls a up (towards b) and b down
     expect_relative(expected, s.fz[a], 1e-12);
     expect_relative(-expected, s.fz[b], 1e-12);
     EXPECT_EQ(s.fx[a], 0.0);
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(PaperAndOther, ActiveFiberLawParameters,
+                         ::testing::Values(std::make_pair(0.3, 0.56), std::make_pair(0.45, 0.4)));
 
 // With threads, ActiveFiberLaw splits its springs by element ranges (each
 // task adds only its own range's forces, crossing springs computed by both
