@@ -217,6 +217,85 @@ TEST(BondSpringThreads, TwoThreadsMatchOneAndAreDeterministic) {
   }
 }
 
+// The plugin's own equations (README "Equations") on one bond between two
+// spheres, with every parameter away from its default: the section from
+// radius_ratio, the compressive branch, the axial dashpot from
+// damping_ratio; then the family's published energy and largest strain in
+// a run that holds the bond at +-2%. A 1 x 1 x 2 lattice: two spheres of
+// radius 0.5 mm, 1 mm apart, one bond, the sets bottom and top.
+TEST(BondSpringPlugin, OneBondFollowsTheClosedForms) {
+  test::TempDir dir{"one_bond"};
+  const std::string xml = R"(<?xml version="1.0"?>
+<Experiment format="1" name="one_bond" out_dir="runs">
+  <Param name="strain" value="0.02" unit="1" doc="held strain of the bond"/>
+  <Step label="build">
+    <BuildLattice nx="1" ny="1" nz="2" spacing="1e-3" density="1000"/>
+  </Step>
+  <BondSpring family="lattice" young_modulus="2e6" radius_ratio="0.6" compression_ratio="0.25" damping_ratio="0.3"/>
+  <IsometricHold fixed="bottom" moving="top" strain="${strain}" stretch_duration="1e-5"/>
+  <ForceSensor file="force.csv" every="1000" quantities="hold.reaction,lattice.elastic_energy,lattice.max_strain"/>
+  <Step label="pull" duration="2e-5" time_step="1e-7"/>
+</Experiment>
+)";
+  test::write_text(dir / "one_bond.xml", xml);
+  for (double strain : {0.02, -0.02}) {
+    SCOPED_TRACE(strain);
+    auto run = test::run_experiment(dir / "one_bond.xml", {{"strain", std::to_string(strain)}},
+                                    dir / (strain > 0 ? "stretched" : "compressed"));
+    ASSERT_EQ(run.record().status, "completed") << run.record().message;
+    Model& model = run.model();
+    const BondFamily& family = model.find_bond_family("lattice");
+    ASSERT_EQ(family.size(), 1u);
+    PluginInstance* spring = nullptr;
+    for (auto& inst : run.experiment->instances)
+      if (inst->name() == "BondSpring") spring = inst.get();
+    ASSERT_NE(spring, nullptr);
+    State& s = model.state();
+    const Index i = family.first[0], j = family.second[0];
+    const double l0 = family.rest_length[0];
+    ASSERT_NEAR(l0, 1e-3, 1e-15);
+    const double r_mean = 0.5 * (s.radius[i] + s.radius[j]);
+    const double k = 2e6 * M_PI * (0.6 * r_mean) * (0.6 * r_mean) / l0;  // E A / l0
+    const double c = 0.3 * 2.0 * std::sqrt(k * s.mass[i] * s.mass[j] / (s.mass[i] + s.mass[j]));
+    const double dl = strain * l0, k_eff = dl > 0 ? k : 0.25 * k;
+    // held still at the end: the energy, the largest strain and the hold's
+    // reaction of the spring alone
+    const double energy = 0.5 * k_eff * dl * dl;
+    EXPECT_NEAR(run.final("pull", "lattice.elastic_energy"), energy, 1e-9 * energy);
+    EXPECT_NEAR(run.final("pull", "lattice.max_strain"), std::fabs(strain), 1e-9);
+    EXPECT_NEAR(std::fabs(run.final("pull", "hold.reaction")), std::fabs(k_eff * dl), 1e-9 * std::fabs(k_eff * dl));
+    // the force kernel on the bond turned along (3, 4, 12) / 13, j moving away
+    // from i at 0.5 m/s along it and at 2 m/s across it (the lateral part
+    // must not count)
+    OdeContacts contacts;
+    Context ctx{model, contacts};
+    const double ux = 3.0 / 13, uy = 4.0 / 13, uz = 12.0 / 13;
+    const double l = l0 + dl;
+    s.px[j] = s.px[i] + l * ux;
+    s.py[j] = s.py[i] + l * uy;
+    s.pz[j] = s.pz[i] + l * uz;
+    std::fill(s.vx.begin(), s.vx.end(), 0.0);
+    std::fill(s.vy.begin(), s.vy.end(), 0.0);
+    std::fill(s.vz.begin(), s.vz.end(), 0.0);
+    const double axial_speed = 0.5;
+    s.vx[j] = axial_speed * ux + 2.0 * (-uy);  // (-uy, ux, 0) is across the bond
+    s.vy[j] = axial_speed * uy + 2.0 * ux;
+    s.vz[j] = axial_speed * uz;
+    std::fill(s.fx.begin(), s.fx.end(), 0.0);
+    std::fill(s.fy.begin(), s.fy.end(), 0.0);
+    std::fill(s.fz.begin(), s.fz.end(), 0.0);
+    spring->plugin->force(ctx);
+    const double F = k_eff * dl + c * axial_speed;  // along u, pulling i towards j
+    ASSERT_GT(std::fabs(c * axial_speed), 0.1 * std::fabs(k_eff * dl));  // the dashpot's part is not negligible
+    EXPECT_NEAR(s.fx[i], F * ux, 1e-12 * std::fabs(F));
+    EXPECT_NEAR(s.fy[i], F * uy, 1e-12 * std::fabs(F));
+    EXPECT_NEAR(s.fz[i], F * uz, 1e-12 * std::fabs(F));
+    EXPECT_NEAR(s.fx[j], -F * ux, 1e-12 * std::fabs(F));
+    EXPECT_NEAR(s.fy[j], -F * uy, 1e-12 * std::fabs(F));
+    EXPECT_NEAR(s.fz[j], -F * uz, 1e-12 * std::fabs(F));
+  }
+}
+
 // Dynamic relaxation with threads: its residual loop (largest force, the
 // damping's Rayleigh quotient) runs in the element ranges' tasks above 4,096
 // elements; the relaxed state matches one thread's up to the tolerance, and
