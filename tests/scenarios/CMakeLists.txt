@@ -3,15 +3,16 @@ myodem_add_test(test_quasi_static SOURCES test_quasi_static.cc LABELS scenarios)
 myodem_add_test(test_architectures SOURCES test_architectures.cc LABELS scenarios)
 
 # scripts/max_isometric_force.py refuses a --set that no scenario declares
-# before it runs anything (a typo would otherwise fail every run)
+# before it runs anything (a typo would otherwise fail every run): exit 1,
+# the parameter named, and no --out folder made (refused_set_check.py; a
+# pass regular expression alone would ignore the exit status and the folder)
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME scripts.max_isometric_force_refuses_unknown_set
-    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/max_isometric_force.py
-            --build ${PROJECT_BINARY_DIR} --out ${CMAKE_CURRENT_BINARY_DIR}/refused_set --set no_such_param=1)
-  set_tests_properties(scripts.max_isometric_force_refuses_unknown_set PROPERTIES
-    LABELS scenarios
-    PASS_REGULAR_EXPRESSION "--set no_such_param=1: no scenario run here has a Param 'no_such_param'.*nothing was run")
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/refused_set_check.py
+            --script ${PROJECT_SOURCE_DIR}/scripts/max_isometric_force.py
+            --build ${PROJECT_BINARY_DIR} --work ${CMAKE_CURRENT_BINARY_DIR}/refused_set_check)
+  set_tests_properties(scripts.max_isometric_force_refuses_unknown_set PROPERTIES LABELS scenarios)
 endif()
 
 # scripts/fiber_strain_profile.py counts the overstretched fiber springs of a
