@@ -38,6 +38,39 @@ nlohmann::json run_json(const fs::path& dir) {
   return nlohmann::json::parse(in);
 }
 
+// The hold.strain of the first row of the run's force.csv in `dir`: the
+// stretch's first load level (t = 0.75 s of its 1.5 s, in kRelax's 2
+// levels). IsometricHold moves from the strain d0 the model already has
+// (0 as built, the neighbour's from its state) to the target D as
+// d0 + (D - d0) s(u), and u = 0.75 gives s = 0.75 + 1 / (2 pi): as built the
+// first level is at 0.909 D, from the saved state of a point at D it is
+// already at D, and from a neighbour's at d0 it is d0 + 0.909 (D - d0).
+double first_level_strain(const fs::path& dir) {
+  std::istringstream csv(test::read_text(dir / "force.csv"));
+  std::string header, row, name, value;
+  std::getline(csv, header);
+  std::getline(csv, row);
+  std::istringstream names(header), values(row);
+  double strain = std::nan("");
+  while (std::getline(names, name, ',') && std::getline(values, value, ','))
+    if (name == "hold.strain [1]") strain = std::stod(value);
+  EXPECT_NE(row.find(",stretch,"), std::string::npos) << dir << ": " << row;
+  EXPECT_FALSE(std::isnan(strain)) << dir << ": no hold.strain in " << header;
+  return strain;
+}
+// that first level's strain for a run from strain `from` to `to`
+double first_level(double from, double to) {
+  const double s = 0.75 + 1.0 / (2.0 * M_PI);
+  return from + (to - from) * s;
+}
+
+// The relaxation iterations of the run's stretch (its run.json)
+int stretch_iterations(const fs::path& dir) {
+  const auto j = run_json(dir);
+  EXPECT_EQ(j["steps"][1]["label"], "stretch") << dir;
+  return j["steps"][1]["relaxation_iterations"].get<int>();
+}
+
 // A copy of the single fiber, in `dir`, whose stretch fails its equilibrium
 // check where `condition` holds (a residual force of 1e-30 N is never
 // reached).
@@ -185,32 +218,40 @@ TEST(Sweep, AFamilyOfCurvesRunsOneSweepPerValueTabulatesAndPlotsThem) {
 }
 
 // The curves of a family run together: with two jobs, while the first
-// continued curve's anchor runs (its other point waits for the anchor's
+// continued curve's anchor runs (its other points wait for the anchor's
 // state), the second curve's anchor starts; each curve still continues
-// from its own anchor.
+// from its own anchor, point to point (0.2 from 0.1's state, which is
+// stretched, so that a state never loaded would show).
 TEST(Sweep, AFamilysCurvesRunTogetherEachContinuedFromItsOwnAnchor) {
   TempDir dir("family_together");
   const fs::path f = dir / "f";
   std::string out;
-  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1 --continuation stretch --by alpha_max=0.5,1" + kRelax +
-                           " -j 2 --out '" + f.string() + "'",
+  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1,0.2 --continuation stretch --by alpha_max=0.5,1" +
+                           kRelax + " -j 2 --out '" + f.string() + "'",
                        &out),
             0)
       << out;
   // the first progress line, right after the first starts
-  const auto first = out.find("[0/4 points]");
+  const auto first = out.find("[0/6 points]");
   ASSERT_NE(first, std::string::npos) << out;
-  EXPECT_EQ(out.compare(first, 32, "[0/4 points] 0 failed, 2 running"), 0) << out;
+  EXPECT_EQ(out.compare(first, 32, "[0/6 points] 0 failed, 2 running"), 0) << out;
   auto rows = read_sweep_table(f / "table.csv", 2);
-  ASSERT_EQ(rows.size(), 4u) << out;
+  ASSERT_EQ(rows.size(), 6u) << out;
   expect_two_levels(rows, 1e-9);
   for (const std::string level : {"0.5", "1"}) {
     const fs::path curve = f / ("alpha_max=" + level);
-    const std::string line = run_json(curve / "points" / "strain=0.1").value("command_line", "");
-    EXPECT_NE(line.find("--initial-state " + (curve / "points" / "strain=0" / "state-stretch.bin").string()),
-              std::string::npos)
-        << line;
-    EXPECT_NE(line.find("alpha_max=" + level), std::string::npos) << line;
+    for (const auto& [point, neighbour] : std::map<std::string, std::string>{{"0.1", "0"}, {"0.2", "0.1"}}) {
+      const fs::path run = curve / "points" / ("strain=" + point);
+      const std::string line = run_json(run).value("command_line", "");
+      const fs::path state = curve / "points" / ("strain=" + neighbour) / "state-stretch.bin";
+      EXPECT_NE(line.find("--initial-state " + state.string()), std::string::npos) << line;
+      EXPECT_NE(line.find("alpha_max=" + level), std::string::npos) << line;
+      // and the state was loaded: the stretch's first load level lies on
+      // the way from the neighbour's strain (1e-12); 0.1 from 0 (the built
+      // model at rest) cannot tell, 0.2 from 0.1 can (0.1909, not 0.1818)
+      EXPECT_NEAR(first_level_strain(run), first_level(std::stod(neighbour), std::stod(point)), 1e-12)
+          << level << "/" << point;
+    }
   }
 }
 
@@ -578,7 +619,24 @@ TEST(Sweep, ContinuationGivesTheIndependentPointsForces) {
         << point;
     // the hold went on from the neighbour's strain to this point's
     EXPECT_DOUBLE_EQ(j["steps"][1]["final"]["hold.strain"].get<double>(), std::stod(point));
+    // and the neighbour's state was loaded (a state read and dropped leaves
+    // the built model: the independent point's run again, with the same
+    // forces, path and final strain): the first load level lies on the way
+    // from the neighbour's strain, not from 0 (1e-12: the positions are
+    // placed exactly). +-0.1 continue from 0, whose stretched state is the
+    // built model at rest, so for them both starts agree; +-0.2 tell them
+    // apart (0.1909 against 0.1818)
+    EXPECT_NEAR(first_level_strain(points / ("strain=" + point)),
+                first_level(std::stod(neighbour), std::stod(point)), 1e-12)
+        << point;
   }
+  // and from the neighbour's stretched state, +-0.2 relax over half the
+  // way an independent point does: fewer iterations (measured 975 against
+  // 1872 and 1874; asserted below three quarters of them)
+  for (const std::string point : {"-0.2", "0.2"})
+    EXPECT_LT(stretch_iterations(points / ("strain=" + point)),
+              0.75 * stretch_iterations(dir / "plain" / "points" / ("strain=" + point)))
+        << point;
 }
 
 TEST(Sweep, ContinuationDoesNotRunPointsBeyondAFailedOne) {
@@ -635,6 +693,13 @@ TEST(StateFile, AStateOnlyContinuesItsOwnModel) {
                        &out),
             0)
       << out;
+  // and it did start from the state, not from the built model: its first
+  // load level is already at the target (a's, from the built model, is at
+  // 0.909 of it), and its stretch takes a few iterations where a's took
+  // 975 (asserted: fewer than a tenth)
+  EXPECT_NEAR(first_level_strain(dir / "a"), first_level(0, 0.1), 1e-12);
+  EXPECT_DOUBLE_EQ(first_level_strain(dir / "b"), 0.1);
+  EXPECT_LT(10 * stretch_iterations(dir / "b"), stretch_iterations(dir / "a"));
   // (both are equilibria to the tolerance, 1e-10 N on each free element:
   // the second stretch iterates on from the first's; 1e-9 N is ten times it)
   const auto a = run_json(dir / "a"), b = run_json(dir / "b");
