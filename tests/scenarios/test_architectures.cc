@@ -2,8 +2,8 @@
 // builds, activates at 0% strain (alpha = 1) to equilibrium (the protocol
 // of scripts/max_isometric_force.py: masses scaled to 3 us, 100 ms ramp and
 // settles, net forces below 10 mN at the end), and gives a maximal
-// isometric force between a measured fraction of the ideal bound fibers x
-// Fmax and the bound. Figure 8a's ordering, with 16 fibers in each
+// isometric force within 2% of the fraction of the ideal bound fibers x
+// Fmax it gave when measured, and not above the bound. Figure 8a's ordering, with 16 fibers in each
 // equivalent MTC: 1 fiber < cylinder < angled parallelepiped < aligned
 // parallelepiped < 16 x Fmax; the upright angled parallelepiped is weaker
 // than the oblique one; the pennate MTC's force falls from 20 to 30 to 40
@@ -20,10 +20,13 @@ namespace {
 
 constexpr double kFmax = 0.3;
 
-// `at_least`: the fraction of the ideal bound the coarse model reached when
-// measured (xml_scenarios/README.md) less a margin, so a regression shows
+// `measured`: the fraction of the ideal bound the coarse model reached when
+// measured (xml_scenarios/README.md; the runs are deterministic, the same
+// bits with and without AVX2); within 2% of it, so that a regression of a
+// few percent shows and a change of the protocol or the compiler's rounding
+// does not
 double max_isometric(const std::string& scenario, std::map<std::string, std::string> overrides, int fibers,
-                     double at_least, const test::TempDir& dir) {
+                     double measured, const test::TempDir& dir) {
   overrides["strain"] = "0";
   overrides["stretch_duration"] = "0.01";
   overrides["settle"] = "0.1";
@@ -33,9 +36,10 @@ double max_isometric(const std::string& scenario, std::map<std::string, std::str
   auto run = test::run_experiment(test::scenario(scenario), overrides, dir / scenario);
   EXPECT_EQ(run.record().status, "completed") << scenario << ": " << run.record().message;
   const double force = run.final("activate", "hold.reaction");
-  EXPECT_GT(force, at_least * fibers * kFmax) << scenario;
+  EXPECT_NEAR(force / (fibers * kFmax), measured, 0.02 * measured) << scenario;
   EXPECT_LE(force, fibers * kFmax * (1 + 1e-9)) << scenario;
-  // the fibers contracted: the passive force at 0% strain is nil
+  // at 0% strain the held MTC is at its built length: no passive force
+  // before the activation
   EXPECT_NEAR(run.final("stretch", "hold.reaction"), 0.0, 1e-9) << scenario;
   return force;
 }
@@ -45,10 +49,10 @@ double max_isometric(const std::string& scenario, std::map<std::string, std::str
 // 0.979
 TEST(Architectures, Figure8aOrderingHolds) {
   test::TempDir dir{"arch"};
-  const double one = max_isometric("single_fiber_isometric.xml", {}, 1, 0.99, dir);
-  const double cylinder = max_isometric("mtc_cylinder_angled.xml", {{"fibers", "16"}}, 16, 0.65, dir);
-  const double angled = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}}, 16, 0.85, dir);
-  const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, 0.9, dir);
+  const double one = max_isometric("single_fiber_isometric.xml", {}, 1, 1.0, dir);
+  const double cylinder = max_isometric("mtc_cylinder_angled.xml", {{"fibers", "16"}}, 16, 0.724, dir);
+  const double angled = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}}, 16, 0.930, dir);
+  const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, 0.979, dir);
   EXPECT_LT(one, cylinder);
   EXPECT_LT(cylinder, angled);
   EXPECT_LT(angled, aligned);
@@ -78,10 +82,12 @@ TEST(Architectures, Figure8aOrderingHolds) {
 TEST(Architectures, TendonAsWideAsTheMuscleGivesTheParallelBound) {
   test::TempDir wide_dir{"arch_wide_tendon"}, narrow_dir{"arch_narrow_tendon"}, angled_dir{"arch_wide_angled"};
   const std::map<std::string, std::string> wide = {{"fibers", "16"}, {"tendon_width", "12.1e-3"}};
-  const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", wide, 16, 0.995, wide_dir);
-  const double narrow = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, 0.9, narrow_dir);
+  const double aligned = max_isometric("mtc_parallelepiped_aligned.xml", wide, 16, 0.9998, wide_dir);
+  EXPECT_GT(aligned, 0.995 * 16 * kFmax);
+  const double narrow = max_isometric("mtc_parallelepiped_aligned.xml", {{"fibers", "16"}}, 16, 0.979, narrow_dir);
   EXPECT_LT(narrow, 0.99 * aligned);
-  const double angled = max_isometric("mtc_parallelepiped_angled.xml", wide, 16, 0.9, angled_dir);
+  const double angled =
+      max_isometric("mtc_parallelepiped_angled.xml", wide, 16, 0.9992 * std::cos(20.0 * M_PI / 180.0), angled_dir);
   EXPECT_NEAR(angled / (std::cos(20.0 * M_PI / 180.0) * 16 * kFmax), 1.0, 0.005);
 }
 
@@ -89,27 +95,32 @@ TEST(Architectures, TendonAsWideAsTheMuscleGivesTheParallelBound) {
 // on the epimysium) loses force against the oblique one: measured 0.592 of
 // the bound at 16 fibers, against 0.930 (BuildEquivalentMTC README).
 TEST(Architectures, UprightAngledParallelepipedWeakerThanOblique) {
-  test::TempDir dir{"arch_upright"};
+  test::TempDir dir{"arch_upright"}, oblique_dir{"arch_oblique"};
   const double upright = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}, {"construction", "upright"}},
-                                       16, 0.55, dir);
-  EXPECT_LT(upright, 0.7 * 16 * kFmax);
+                                       16, 0.592, dir);
+  const double oblique = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}}, 16, 0.930, oblique_dir);
+  EXPECT_LT(upright, 0.7 * oblique);
 }
 
 // the cylinder's other reading, oblique (a cylinder along the fibers, every
-// fiber from tendon to tendon): as strong as the oblique box at this
-// resolution (measured 0.930 at 32 fibers)
-TEST(Architectures, ObliqueCylinderBuildsAndActivates) {
+// fiber from tendon to tendon): as strong per fiber as the oblique box at
+// this resolution (measured 0.930 of the bound at 32 fibers, the box 0.930
+// at 16), and far stronger than the upright cylinder (0.724 at 16)
+TEST(Architectures, ObliqueCylinderAsStrongAsTheObliqueBox) {
   test::TempDir dir{"cylinder"};
-  max_isometric("mtc_cylinder_angled.xml", {{"fibers", "32"}, {"construction", "oblique"}}, 32, 0.85, dir);
+  const double oblique = max_isometric("mtc_cylinder_angled.xml", {{"fibers", "32"}, {"construction", "oblique"}}, 32,
+                                       0.930, dir);
+  const double box = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}}, 16, 0.930, dir);
+  EXPECT_NEAR(oblique / 32, box / 16, 0.02 * box / 16);
 }
 
 TEST(Architectures, PennateForceFallsFrom20To40Degrees) {
   const std::map<std::string, std::string> coarse = {
       {"fibers", "24"}, {"element_radius", "1e-3"}, {"aponeurosis_layers", "1"}, {"finger_length", "1"}};
-  // measured fractions of the bound: 0.755, 0.613, 0.107
-  const std::map<std::string, double> at_least = {{"20", 0.65}, {"30", 0.5}, {"40", 0.08}};
+  // measured fractions of the bound (xml_scenarios/README.md)
+  const std::map<std::string, double> measured = {{"20", 0.754}, {"30", 0.613}, {"40", 0.107}};
   std::map<std::string, double> force;
-  for (const auto& [angle, fraction] : at_least) {
+  for (const auto& [angle, fraction] : measured) {
     test::TempDir dir{"pennate" + angle};
     auto overrides = coarse;
     overrides["angle"] = angle;
