@@ -261,15 +261,39 @@ TEST_P(PennateMTCAngle, CoarseModelHasTheGeometryAndTheBondsOfThePaper) {
 INSTANTIATE_TEST_SUITE_P(Angles, PennateMTCAngle, ::testing::Values(10.0, 20.0, 30.0, 40.0),
                          [](const auto& angle) { return std::to_string(static_cast<int>(angle.param)) + "deg"; });
 
+// fibers per layer, by increasing y: a layer is the fibers whose elements
+// share one y (layers at y = (l - (n_y - 1)/2) s, so keyed by y in half
+// spacings); every element of a fiber must be at its first element's y
+std::vector<std::size_t> fibers_per_layer(const Model& model, double spacing) {
+  const State& s = model.state();
+  std::map<long, std::size_t> layers;
+  for (const auto& chain : model.fibers()) {
+    for (Index e : chain) EXPECT_NEAR(s.y0[e], s.y0[chain.front()], 1e-12) << "a fiber leaves its layer";
+    ++layers[std::lround(2.0 * s.y0[chain.front()] / spacing)];
+  }
+  std::vector<std::size_t> counts;
+  long previous = 0;
+  for (const auto& [key, count] : layers) {
+    if (!counts.empty()) EXPECT_EQ(key - previous, 2) << "layers one spacing apart";
+    previous = key;
+    counts.push_back(count);
+  }
+  return counts;
+}
+
 TEST_F(PennateMTC, UnequalLayersAndAnExplicitLayerCount) {
-  // 23 fibers (a prime) at 20 degrees: 2 layers of 12 and 11
+  // 23 fibers (a prime) at 20 degrees: 2 layers of 12 and 11, the first
+  // (lowest y) with the one fiber more
   auto a = run({{"fibers", "23"}, {"angle", "20"}, {"radius", "1e-3"}, {"apo", "1"}, {"finger", "1"}});
   ASSERT_EQ(a.record().status, "completed") << a.record().message;
   check_model(a.model(), 20, 1e-3, 23);
-  // the same 24 fibers of the coarse model in 3 layers of 8
+  EXPECT_EQ(fibers_per_layer(a.model(), 2e-3), (std::vector<std::size_t>{12, 11}));
+  // the same 24 fibers of the coarse model in 3 layers of 8 (with layers
+  // ignored: the auto 2 x 12 of the README's coarse table)
   auto b = run({{"fibers", "24"}, {"angle", "30"}, {"radius", "1e-3"}, {"apo", "1"}, {"finger", "1"}, {"layers", "3"}});
   ASSERT_EQ(b.record().status, "completed") << b.record().message;
   check_model(b.model(), 30, 1e-3, 24);
+  EXPECT_EQ(fibers_per_layer(b.model(), 2e-3), (std::vector<std::size_t>{8, 8, 8}));
 }
 
 TEST_F(PennateMTC, DefaultModelHas400FibersAtTwentyDegrees) {
