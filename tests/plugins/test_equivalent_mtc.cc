@@ -235,7 +235,11 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
   EXPECT_EQ(apart, 0u) << "elements not connected to element 0";
 
   // ecm_axial are within 30 degrees of the fibers, ecm beyond, both between
-  // different fibers
+  // fiber elements of different fibers (two elements of one fiber are
+  // joined by its fiber springs only)
+  std::vector<int> fiber_of(n, -1);
+  for (int k = 0; k < lines; ++k)
+    for (Index i : model.fibers()[k]) fiber_of[i] = k;
   const double t[3] = {std::sin(theta), 0.0, std::cos(theta)};
   for (const char* name : {"ecm", "ecm_axial"}) {
     const BondFamily& f = model.find_bond_family(name);
@@ -245,6 +249,9 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
       const double d[3] = {s.x0[j] - s.x0[i], s.y0[j] - s.y0[i], s.z0[j] - s.z0[i]};
       const double cosine = std::fabs(d[0] * t[0] + d[2] * t[2]) / f.rest_length[b];
       ASSERT_EQ(cosine > std::cos(M_PI / 6), axial) << name << " bond " << b;
+      ASSERT_GE(fiber_of[i], 0) << name << " bond " << b << " on a non-fiber element";
+      ASSERT_GE(fiber_of[j], 0) << name << " bond " << b << " on a non-fiber element";
+      ASSERT_NE(fiber_of[i], fiber_of[j]) << name << " bond " << b << " within fiber " << fiber_of[i];
     }
   }
 }
