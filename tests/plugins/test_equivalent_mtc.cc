@@ -189,17 +189,22 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
   for (Index i : model.set("tendon_top")) EXPECT_NEAR(s.z0[i], z_lo + extent(s.z0, all), 1e-12);
   EXPECT_NEAR(run.final("build", "mtc.length"), extent(s.z0, all), 1e-12);
 
-  // built mean fiber angle (end to end against z) equal to the nominal one
-  double sum = 0.0, shortest = INFINITY, longest = 0.0;
+  // built fiber angle (end to end against z): every fiber, the upright
+  // and the clipped ones included, is a straight line of elements along t,
+  // so each is at the nominal angle to rounding (measured at most 5e-14 deg;
+  // README "Guarantees": 1e-9 deg)
+  double sum = 0.0, worst = 0.0, shortest = INFINITY, longest = 0.0;
   for (const auto& f : model.fibers()) {
     const double dx = s.x0[f.back()] - s.x0[f.front()], dy = s.y0[f.back()] - s.y0[f.front()],
                  dz = s.z0[f.back()] - s.z0[f.front()];
     const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
-    sum += std::acos(dz / length) * 180.0 / M_PI;
+    const double angle = std::atan2(std::hypot(dx, dy), dz) * 180.0 / M_PI;
+    sum += angle;
+    worst = std::max(worst, std::fabs(angle - c.angle));
     shortest = std::min(shortest, length);
     longest = std::max(longest, length);
   }
-  EXPECT_NEAR(sum / lines, c.angle, 0.5);
+  EXPECT_LE(worst, 1e-9) << "the fiber farthest from " << c.angle << " deg (mean " << sum / lines << " deg)";
   if ((cylinder || upright) && c.angle > 0) {
     EXPECT_LT(shortest, longest - r);  // shorter fibers at the external surface
   } else {

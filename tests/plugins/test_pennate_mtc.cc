@@ -201,14 +201,18 @@ void check_model(Model& model, double angle_deg, double r, std::size_t fibers) {
   for (Index e : model.set("tendon_bottom")) EXPECT_NEAR(s.z0[e] - s.radius[e], all_z.lo, 1e-12);
   for (Index e : model.set("tendon_top")) EXPECT_NEAR(s.z0[e] + s.radius[e], all_z.hi, 1e-12);
 
-  // built fiber angle: end-to-end direction against z
-  double sum = 0.0;
+  // built fiber angle: end-to-end direction against z; the fibers are
+  // straight chains along d, so each is at the nominal angle to rounding
+  // (measured at most 8e-14 deg; README: 1e-9 deg)
+  double sum = 0.0, worst = 0.0;
   for (const auto& chain : model.fibers()) {
     const double dx = s.x0[chain.back()] - s.x0[chain.front()], dy = s.y0[chain.back()] - s.y0[chain.front()],
                  dz = s.z0[chain.back()] - s.z0[chain.front()];
-    sum += std::atan2(std::hypot(dx, dy), dz) * 180.0 / kPi;
+    const double angle = std::atan2(std::hypot(dx, dy), dz) * 180.0 / kPi;
+    sum += angle;
+    worst = std::max(worst, std::fabs(angle - angle_deg));
   }
-  EXPECT_NEAR(sum / fibers, angle_deg, 0.5);
+  EXPECT_LE(worst, 1e-9) << "the fiber farthest from " << angle_deg << " deg (mean " << sum / fibers << " deg)";
 
   // no overlap, one connected graph
   EXPECT_GE(worst_overlap(s), -kMaxOverlap);
