@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "contacts.h"
@@ -89,6 +90,55 @@ TEST_P(Tangent, MatchesFiniteDifferencesOfTheForce) {
   if (contacts.enabled()) contacts.refresh(model);
   if (contact_law) ASSERT_GT(contacts.size(), 20u);
 
+  // the branches the header names are there, and every spring or pair is
+  // far from a kink: the moves below change a length by at most
+  // 2 sqrt(3) h = 3.5e-9 m, so a margin of 10 h = 1e-8 m keeps each of them
+  // on one side of BondSpring's (dl = 0: tension / compression),
+  // ActiveFiberLaw's (dl = +-lc, lc = 0.2 l0 as in its instance below; both
+  // limbs of equation 1 and past lc) and SphereContact's (overlap = 0).
+  // Measured: 145 stretched and 116 compressed springs, 109 / 128 / 24 on
+  // the ascending / descending limb / past lc, 45 overlapping pairs; the
+  // nearest kink 130 h away (BondSpring, dl = 0)
+  const double h = 1e-9;  // m, the finite-difference step
+  const bool fiber_law = plugin_xml.find("ActiveFiberLaw") != std::string::npos;
+  double margin = std::numeric_limits<double>::infinity();
+  if (contact_law) {
+    std::size_t overlapping = 0, apart = 0;
+    for (std::size_t k = 0; k < contacts.size(); ++k) {
+      const Index i = contacts.first()[k], j = contacts.second()[k];
+      const double gap = std::hypot(s.px[j] - s.px[i], s.py[j] - s.py[i], s.pz[j] - s.pz[i]) - s.radius[i] -
+                         s.radius[j];
+      overlapping += gap < 0.0;
+      apart += gap > 0.0;
+      margin = std::min(margin, std::fabs(gap));
+    }
+    EXPECT_GT(overlapping, 0u);
+    EXPECT_GT(apart, 0u);  // listed candidates not touching: their force and tangent are nil
+  } else {
+    const BondFamily& family = model.find_bond_family("springs");
+    std::size_t stretched = 0, compressed = 0, ascending = 0, descending = 0, beyond = 0;
+    for (std::size_t b = 0; b < family.size(); ++b) {
+      const Index i = family.first[b], j = family.second[b];
+      const double dl =
+          std::hypot(s.px[j] - s.px[i], s.py[j] - s.py[i], s.pz[j] - s.pz[i]) - family.rest_length[b];
+      const double lc = 0.2 * family.rest_length[b];
+      stretched += dl > 0.0;
+      compressed += dl < 0.0;
+      ascending += dl > -lc && dl < 0.0;
+      descending += dl > 0.0 && dl < lc;
+      beyond += std::fabs(dl) > lc;
+      margin = std::min(margin, fiber_law ? std::fabs(std::fabs(dl) - lc) : std::fabs(dl));
+    }
+    EXPECT_GT(stretched, 0u);
+    EXPECT_GT(compressed, 0u);
+    if (fiber_law) {
+      EXPECT_GT(ascending, 0u);
+      EXPECT_GT(descending, 0u);
+      EXPECT_GT(beyond, 0u);
+    }
+  }
+  EXPECT_GT(margin, 10 * h) << "a spring or pair within 10 h of a kink";
+
   const std::size_t n = s.size();
   auto forces = [&] {
     std::fill(s.fx.begin(), s.fx.end(), 0.0);
@@ -114,7 +164,6 @@ TEST_P(Tangent, MatchesFiniteDifferencesOfTheForce) {
     for (double& e : v) e = unit(rng);
     Product product(v);
     ASSERT_TRUE(plugin->plugin->add_tangent(ctx, product));
-    const double h = 1e-9;  // m: far below the distance to any kink
     auto moved = [&](double sign) {
       for (std::size_t i = 0; i < n; ++i) {
         s.px[i] += sign * h * v[3 * i];
