@@ -81,6 +81,10 @@ TEST(OdeContacts, ARequestedSetGivesOnlyItsPairs) {
   EXPECT_EQ(listed(contacts), brute_force(model, skin));
 }
 
+// The Verlet skin's bound, on both sides: every element moved by 0.49 of
+// the skin (so that two neighbours may close by up to 0.98 of it) gives no
+// refresh and a list that still holds every pair in contact; one element
+// then at 0.51 of the skin from where the list was made gives a refresh.
 TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
   std::mt19937_64 rng(7);
   Model model;
@@ -90,21 +94,40 @@ TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
   contacts.require(skin);
   contacts.update(model);
   EXPECT_EQ(contacts.refreshes(), 1u);
-  // moving every element by less than skin/2: no refresh, and every pair
-  // in contact now is still in the list
   State& s = model.state();
-  std::uniform_real_distribution<double> small(-0.28 * skin, 0.28 * skin);
+  const std::vector<double> x0 = s.px, y0 = s.py, z0 = s.pz;  // where the list was made
+  // every element moved by 0.49 skin in a random direction
+  std::normal_distribution<double> gauss;
+  std::vector<double> ux(s.size()), uy(s.size()), uz(s.size());
   for (std::size_t i = 0; i < s.size(); ++i) {
-    s.px[i] += small(rng) / std::sqrt(3.0);
-    s.py[i] += small(rng) / std::sqrt(3.0);
-    s.pz[i] += small(rng) / std::sqrt(3.0);
+    double x = gauss(rng), y = gauss(rng), z = gauss(rng);
+    const double norm = std::sqrt(x * x + y * y + z * z);
+    ux[i] = x / norm;
+    uy[i] = y / norm;
+    uz[i] = z / norm;
+    s.px[i] = x0[i] + 0.49 * skin * ux[i];
+    s.py[i] = y0[i] + 0.49 * skin * uy[i];
+    s.pz[i] = z0[i] + 0.49 * skin * uz[i];
   }
   contacts.update(model);
   EXPECT_EQ(contacts.refreshes(), 1u);
   const auto listed_now = listed(contacts);
-  for (const auto& pair : brute_force(model, 0.0)) EXPECT_TRUE(listed_now.count(pair)) << pair.first << "-" << pair.second;
-  // one element moved by more than skin/2: refresh
-  s.px[0] += 0.6 * skin;
+  const auto touching = brute_force(model, 0.0);
+  // pairs in contact now that were more than 0.56 skin apart when the list
+  // was made (beyond what moves of 0.28 skin each can close): the moves use
+  // most of the skin, so a list made with a thinner one misses pairs (15 of
+  // the 1,195 pairs in contact, measured)
+  std::size_t far_before = 0;
+  for (const auto& [i, j] : touching) {
+    EXPECT_TRUE(listed_now.count({i, j})) << i << "-" << j;
+    const double gap = std::hypot(x0[j] - x0[i], y0[j] - y0[i], z0[j] - z0[i]) - s.radius[i] - s.radius[j];
+    far_before += gap > 0.56 * skin;
+  }
+  EXPECT_GT(far_before, 0u);
+  // element 0 at 0.51 skin from where the list was made: refresh
+  s.px[0] = x0[0] + 0.51 * skin * ux[0];
+  s.py[0] = y0[0] + 0.51 * skin * uy[0];
+  s.pz[0] = z0[0] + 0.51 * skin * uz[0];
   contacts.update(model);
   EXPECT_EQ(contacts.refreshes(), 2u);
   EXPECT_EQ(listed(contacts), brute_force(model, skin));
