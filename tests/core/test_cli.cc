@@ -15,6 +15,8 @@
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -218,17 +220,35 @@ TEST(Cli, ProfileSplitsThePhasesByPlugin) {
   const auto json = nlohmann::json::parse(test::read_text(out / "run.json"));
   const auto& timings = json["timings"];
   ASSERT_TRUE(timings["plugin_seconds"].is_array()) << timings.dump(2);
+  // each row in a plugin phase; the BondSpring row in `force`
+  const std::set<std::string> plugin_phases = {"begin_step", "pre_force", "force", "post_force", "end_of_step"};
+  std::map<std::string, double> split;  // phase -> sum of its plugins' seconds
   bool spring = false;
   for (const auto& row : timings["plugin_seconds"]) {
-    if (row["plugin"] != "<BondSpring family=\"lattice\"> (line 20)") continue;
-    spring = true;
-    EXPECT_EQ(row["phase"], "force");
-    const double plugin = row["seconds"].get<double>(), phase = timings["phase_seconds"]["force"].get<double>();
-    EXPECT_GT(plugin, 0.0);
-    EXPECT_LE(plugin, phase);
-    EXPECT_GT(plugin, 0.5 * phase);  // the clock reads between plugins are the rest
+    const std::string phase = row["phase"];
+    EXPECT_TRUE(plugin_phases.count(phase)) << row.dump();
+    const double seconds = row["seconds"].get<double>();
+    EXPECT_GT(seconds, 0.0) << row.dump();
+    split[phase] += seconds;
+    if (row["plugin"] == "<BondSpring family=\"lattice\"> (line 20)") {
+      spring = true;
+      EXPECT_EQ(phase, "force");
+    }
   }
   EXPECT_TRUE(spring) << timings.dump(2);
+  // the split adds up to each phase that has plugins (force: BondSpring,
+  // post_force: IsometricHold, end_of_step: ForceSensor): never more than
+  // the phase (its plugins' clocks run inside its lap), and short of it
+  // only by the clock reads around them, below 1 us a time step (66 ns
+  // measured for each phase)
+  const double steps = timings["total_time_steps"].get<double>();
+  ASSERT_GE(steps, 200.0);
+  for (const std::string phase : {"force", "post_force", "end_of_step"}) {
+    const double total = timings["phase_seconds"][phase].get<double>();
+    EXPECT_GT(split[phase], 0.0) << phase;
+    EXPECT_LE(split[phase], total * (1 + 1e-12)) << phase;
+    EXPECT_LT((total - split[phase]) / steps, 1e-6) << phase << ": " << timings.dump(2);
+  }
 }
 
 // A relaxation run is profiled too: its iterations' phases, the solver's own
