@@ -32,7 +32,7 @@
   <!-- the top extremity is pulled up (+z), the bottom one down (-z) -->
   <ConstantPull name="top" set="tendon_top" force="${load}" axis="z" ramp="${ramp}"/>
   <ConstantPull name="bottom" set="tendon_bottom" force="-${load}" axis="z" ramp="${ramp}"/>
-  <ForceSensor file="creep.csv" every="5000"
+  <ForceSensor file="creep.csv" every="1000"
                quantities="top.force,top.displacement,bottom.displacement,fiber.strain,fiber.length,elastic_energy,kinetic_energy"/>
 
   <Step label="creep" duration="${duration}"/>

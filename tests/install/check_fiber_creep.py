@@ -4,7 +4,8 @@
 The two ConstantPull loads (top: +load, bottom: -load along z) stretch a free
 fiber until its spring carries the load: fiber.strain = load / (E A), with
 A = pi r^2 (BondSpring, k = E A / l0). Reads the parameters from run.json,
-the final values from run.json and the samples from creep.csv.
+the final values from run.json and the samples from creep.csv, among them
+the rows within the load's ramp (F = load (t - dt) / ramp).
 
 usage: check_fiber_creep.py RUN_DIR
 """
@@ -76,8 +77,24 @@ def main() -> int:
     close("creep.csv last top.force", float(last[col["top.force [N]"]]), load, 1e-12)
     close("creep.csv last fiber.strain", float(last[col["fiber.strain [1]"]]),
           expected_strain, 1e-4)
-    # the ramp: the force is below the load before it ends, then equal to it
+    # the ramp: a row at time t holds the force of the step that ended at t,
+    # applied at its start t - dt, so F = load (t - dt) / ramp (1e-9
+    # relative) while t - dt < ramp (every="1000" puts several rows there:
+    # at least 2 are required, so that the check is not empty), then the load
+    # (1e-12). A ConstantPull that ignored `ramp` fails the first.
+    ramp = params["ramp"]
+    dt = duration / steps["creep"]["time_steps"]  # as the host steps: exact step ends
     forces = [float(r[col["top.force [N]"]]) for r in rows]
+    in_ramp = 0
+    for r, f in zip(rows, forces):
+        t = float(r[col["time [s]"]])
+        if t - dt < ramp * (1 - 1e-9):
+            in_ramp += 1
+            close(f"top.force at t = {t!r} (in the ramp)", f, load * (t - dt) / ramp, 1e-9)
+            check(f < load, f"top.force = {f!r} at t = {t!r}, not below the load {load!r} in the ramp")
+        elif t - dt > ramp * (1 + 1e-9):
+            close(f"top.force at t = {t!r} (after the ramp)", f, load, 1e-12)
+    check(in_ramp >= 2, f"creep.csv: {in_ramp} rows in the ramp (t - dt < {ramp!r}), expected at least 2")
     check(all(0 < f <= load * (1 + 1e-12) for f in forces), f"top.force out of (0, load]: {forces}")
     check(all(a <= b * (1 + 1e-12) for a, b in zip(forces, forces[1:])),
           f"top.force decreases: {forces}")

@@ -7,7 +7,7 @@
 #      <prefix>/lib/myodem/plugins, and the example through MYODEM_PLUGIN_PATH
 #   4. <prefix>/bin/myodem run fiber_creep.xml: exit 0, and the quantities the
 #      example plugin published are in creep.csv and run.json, with the
-#      closed-form equilibrium (check_fiber_creep.py)
+#      closed-form equilibrium and the load's ramp (check_fiber_creep.py)
 #   5. the same plugin found through <Experiment plugin_path="...">
 #
 # usage: out_of_tree_plugin.sh BUILD_DIR SOURCE_DIR WORK_DIR CMAKE GENERATOR
