@@ -108,20 +108,36 @@ TEST_P(ActiveFiberLawParameters, AppliesEquation1ToTheFiberSpring) {
   OdeContacts contacts;
   Context ctx{model, contacts};
   State& s = model.state();
+  // b placed from a along an oblique unit direction u (no component zero,
+  // none equal), so that each of fx, fy, fz of each end has its own
+  // closed-form value: a swapped, dropped or mis-signed component fails
+  const double u[3] = {2.0 / 7.0, -3.0 / 7.0, 6.0 / 7.0};
   for (double strain : {-0.6, -0.3, 0.0, 0.2, 0.5, 0.6}) {
-    // place b along the bond direction at l0*(1+strain) from a
-    s.px[b] = s.px[a];
-    s.py[b] = s.py[a];
-    s.pz[b] = s.pz[a] + l0 * (1.0 + strain);
+    SCOPED_TRACE(strain);
+    const double l = l0 * (1.0 + strain);
+    s.px[b] = s.px[a] + l * u[0];
+    s.py[b] = s.py[a] + l * u[1];
+    s.pz[b] = s.pz[a] + l * u[2];
     std::fill(s.fx.begin(), s.fx.end(), 0.0);
     std::fill(s.fy.begin(), s.fy.end(), 0.0);
     std::fill(s.fz.begin(), s.fz.end(), 0.0);
     law->plugin->force(ctx);
     const double expected = equation1(0.75, fmax, l0 * strain, l0, lc_ratio);
-    // contractile: pulls a up (towards b) and b down
-    expect_relative(expected, s.fz[a], 1e-12);
-    expect_relative(-expected, s.fz[b], 1e-12);
-    EXPECT_EQ(s.fx[a], 0.0);
+    // contractile: pulls a towards b (+F u) and b towards a (-F u), every
+    // component within 1e-12 relative (exactly 0 past lc)
+    expect_relative(expected * u[0], s.fx[a], 1e-12);
+    expect_relative(expected * u[1], s.fy[a], 1e-12);
+    expect_relative(expected * u[2], s.fz[a], 1e-12);
+    expect_relative(-expected * u[0], s.fx[b], 1e-12);
+    expect_relative(-expected * u[1], s.fy[b], 1e-12);
+    expect_relative(-expected * u[2], s.fz[b], 1e-12);
+    // and nothing on the tendon elements, which no fiber spring joins
+    for (std::size_t e = 0; e < s.size(); ++e)
+      if (e != static_cast<std::size_t>(a) && e != static_cast<std::size_t>(b)) {
+        EXPECT_EQ(s.fx[e], 0.0) << "element " << e;
+        EXPECT_EQ(s.fy[e], 0.0) << "element " << e;
+        EXPECT_EQ(s.fz[e], 0.0) << "element " << e;
+      }
   }
 }
 
