@@ -29,8 +29,11 @@ std::map<std::string, std::string> coarse(double strain, double alpha = 1.0) {
           {"ramp_duration", "0.1"}};
 }
 
+// fiber_strain at the end of `activate` (with `global` and `active`),
+// passive_fiber_strain at the end of `stretch` (with `passive`): each force
+// against the fiber strain of the same sample
 struct Point {
-  double global_strain, fiber_strain, passive, global, active, quasi_static;
+  double global_strain, fiber_strain, passive_fiber_strain, passive, global, active, quasi_static;
 };
 
 Point run_point(const test::TempDir& dir, double strain, double alpha = 1.0,
@@ -43,6 +46,7 @@ Point run_point(const test::TempDir& dir, double strain, double alpha = 1.0,
   Point p;
   p.global_strain = strain;
   p.fiber_strain = run.final("activate", "fiber.strain");
+  p.passive_fiber_strain = run.final("stretch", "fiber.strain");
   p.passive = run.final("stretch", "hold.reaction");
   p.global = run.final("activate", "hold.reaction");
   p.active = p.global - p.passive;
@@ -134,12 +138,16 @@ TEST(SingleFiber, ActiveCurveFollowsEquation1InFiberStrain) {
   EXPECT_NEAR(zero_strain(+1), 0.56, step);
   EXPECT_NEAR(zero_strain(-1), 0.56, step);
   // the passive force is the fiber spring's, bilinear (Figure 1b): K_f in
-  // tension, K_f / 1000 in compression (closed form, 2% for the tendons)
+  // tension, K_f / 1000 in compression (closed form, 2% for the tendons),
+  // against the fiber strain at the end of `stretch`, where F_passive is
+  // read (not at the end of `activate`: at +-70% the two agree only because
+  // equation 1 is zero there)
   const double K_f = kFiberE * M_PI * kRadius * kRadius / 0.134;
   const Point& stretched = points.back();
   const Point& compressed = points.front();
-  EXPECT_NEAR(stretched.passive, K_f * stretched.fiber_strain * 0.134, 0.02 * stretched.passive);
-  EXPECT_NEAR(compressed.passive, 1e-3 * K_f * compressed.fiber_strain * 0.134, 0.02 * std::fabs(compressed.passive));
+  EXPECT_NEAR(stretched.passive, K_f * stretched.passive_fiber_strain * 0.134, 0.02 * stretched.passive);
+  EXPECT_NEAR(compressed.passive, 1e-3 * K_f * compressed.passive_fiber_strain * 0.134,
+              0.02 * std::fabs(compressed.passive));
 }
 
 TEST(SingleFiber, ActivationLevelScalesThePeak) {
