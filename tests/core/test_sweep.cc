@@ -304,21 +304,19 @@ TEST(Sweep, AFamilyRefusesBadParametersBeforeAnyFolder) {
                        &out),
             2);
   EXPECT_NE(out.find("--vary strain=0,0.1,0: the value 0 is given twice (values 1 and 3)"), std::string::npos) << out;
-  // a swept name the experiment does not declare is named as --vary's
-  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strian=0,0.1" + kRelax + " --out '" + (dir / "f").string() + "'",
+  // none of the refusals above made the folder they name
+  EXPECT_FALSE(fs::exists(dir / "f"));
+  // a swept name the experiment does not declare is named as --vary's; the
+  // sweep names a folder of its own, so that its check is not the one above
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strian=0,0.1" + kRelax + " --out '" + (dir / "v").string() + "'",
                        &out),
             2);
   EXPECT_NE(out.find("--vary strian=0,0.1: the experiment declares no parameter 'strian' (did you mean 'strain'?)"),
             std::string::npos)
       << out;
-  EXPECT_FALSE(fs::exists(dir / "f"));
-  EXPECT_FALSE(fs::exists(dir / "f"));
+  EXPECT_FALSE(fs::exists(dir / "v"));
 }
 
-// The passive branch is elastic here (no contact, no localisation before
-// the activation): a point continued from its neighbour's stretched state
-// reaches the equilibrium an independent point reaches, within the
-// relaxation's tolerance.
 TEST(Sweep, TableOnlyRebuildsOnlyItsOwnSweepsTables) {
   TempDir dir("table_only");
   const std::string plain = (dir / "s").string(), fam = (dir / "f").string();
@@ -589,6 +587,10 @@ TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
   EXPECT_EQ(sweep_two_points(file, dir / "s", &out), 0) << out;
 }
 
+// The passive branch is elastic here (no contact, no localisation before
+// the activation): a point continued from its neighbour's stretched state
+// reaches the equilibrium an independent point reaches, within the
+// relaxation's tolerance.
 TEST(Sweep, ContinuationGivesTheIndependentPointsForces) {
   TempDir dir("sweep_cont");
   const std::string vary = " --vary strain=-0.2:0.2:0.1" + kRelax;
