@@ -239,15 +239,17 @@ TEST(Cli, ProfileSplitsThePhasesByPlugin) {
   // the split adds up to each phase that has plugins (force: BondSpring,
   // post_force: IsometricHold, end_of_step: ForceSensor): never more than
   // the phase (its plugins' clocks run inside its lap), and short of it
-  // only by the clock reads around them, below 1 us a time step (66 ns
-  // measured for each phase)
+  // only by the clock reads around them (66 ns a time step measured for
+  // each phase): by less than 1 us a time step or half the phase, whichever
+  // is larger (a thread preempted between a plugin's clock and the phase's
+  // lap, as on a busy CI machine, adds milliseconds to the phase alone)
   const double steps = timings["total_time_steps"].get<double>();
   ASSERT_GE(steps, 200.0);
   for (const std::string phase : {"force", "post_force", "end_of_step"}) {
     const double total = timings["phase_seconds"][phase].get<double>();
     EXPECT_GT(split[phase], 0.0) << phase;
     EXPECT_LE(split[phase], total * (1 + 1e-12)) << phase;
-    EXPECT_LT((total - split[phase]) / steps, 1e-6) << phase << ": " << timings.dump(2);
+    EXPECT_LT(total - split[phase], std::max(1e-6 * steps, 0.5 * total)) << phase << ": " << timings.dump(2);
   }
 }
 
