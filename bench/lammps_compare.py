@@ -88,8 +88,8 @@ def add_lattice_args(ap):
     ap.add_argument("--nz", type=positive_int, default=20)
     ap.add_argument("--dt", type=positive_float, default=1e-6, help="time step (s)")
     ap.add_argument("--speed", type=positive_float, default=1e-3,
-                    help="initial velocity components uniform in +-speed (m/s, default 1e-3); "
-                         "0: every bond stays at its rest length")
+                    help="initial velocity components uniform in +-speed (m/s, > 0, default 1e-3; "
+                         "myodem_bench_step --speed 0 alone leaves every bond at its rest length)")
     ap.add_argument("--gamma", type=float, default=1e-9, help="LAMMPS fix viscous gamma (N s/m)")
 
 

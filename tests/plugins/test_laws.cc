@@ -4,8 +4,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <fstream>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -81,16 +79,13 @@ class ActiveFiberLawParameters : public PluginKernels,
 TEST_P(ActiveFiberLawParameters, AppliesEquation1ToTheFiberSpring) {
   const auto [fmax, lc_ratio] = GetParam();
   // the single fiber with this lc_ratio (the scenario fixes 0.56)
-  std::ifstream in(test::scenario("single_fiber_isometric.xml"));
-  std::stringstream text;
-  text << in.rdbuf();
-  std::string xml = text.str();
+  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
   const std::string fixed = "lc_ratio=\"0.56\"";
   const auto at = xml.find(fixed);
   ASSERT_NE(at, std::string::npos) << "single_fiber_isometric.xml no longer sets " << fixed;
   xml.replace(at, fixed.size(), "lc_ratio=\"" + std::to_string(lc_ratio) + "\"");
   const auto file = dir / "single_fiber.xml";
-  std::ofstream(file) << xml;
+  test::write_text(file, xml);
   auto run = test::run_experiment(file,
                                   {{"strain", "0"}, {"stretch_duration", "0.001"}, {"settle", "0.001"},
                                    {"ramp_duration", "0.001"}, {"alpha_max", "0.75"}, {"fmax", std::to_string(fmax)}},

@@ -95,17 +95,18 @@ TEST(Architectures, TendonAsWideAsTheMuscleGivesTheParallelBound) {
 // on the epimysium) loses force against the oblique one: measured 0.592 of
 // the bound at 16 fibers, against 0.930 (BuildEquivalentMTC README).
 TEST(Architectures, UprightAngledParallelepipedWeakerThanOblique) {
-  test::TempDir dir{"arch_upright"}, oblique_dir{"arch_oblique"};
+  test::TempDir dir{"arch_upright"};
   const double upright = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}, {"construction", "upright"}},
                                        16, 0.592, dir);
-  const double oblique = max_isometric("mtc_parallelepiped_angled.xml", {{"fibers", "16"}}, 16, 0.930, oblique_dir);
-  EXPECT_LT(upright, 0.7 * oblique);
+  // (implied by the 2% window; the oblique box's 0.930 is checked by
+  // Figure8aOrderingHolds)
+  EXPECT_LT(upright, 0.7 * 0.930 * 16 * kFmax);
 }
 
 // the cylinder's other reading, oblique (a cylinder along the fibers, every
 // fiber from tendon to tendon): as strong per fiber as the oblique box at
 // this resolution (measured 0.930 of the bound at 32 fibers, the box 0.930
-// at 16), and far stronger than the upright cylinder (0.724 at 16)
+// at 16; each within 2%, and the two per fiber within 2% of each other)
 TEST(Architectures, ObliqueCylinderAsStrongAsTheObliqueBox) {
   test::TempDir dir{"cylinder"};
   const double oblique = max_isometric("mtc_cylinder_angled.xml", {{"fibers", "32"}, {"construction", "oblique"}}, 32,
