@@ -5,7 +5,11 @@
 //   aligned load or store per element access), packed from the host's SoA
 //   State at the start of each force call and added back at its end. Only
 //   the elements the family's bonds touch are packed (in model order), so
-//   a family of a few bonds in a large model costs a few bonds.
+//   a family of a few bonds in a large model costs a few bonds. A task whose
+//   elements are consecutive model elements (a whole lattice, a family of
+//   consecutively numbered elements) packs and adds back with vector loads
+//   and stores and 4x4 transposes instead of element by element (same
+//   bits; 4% of the whole step on the bench lattices, bench/README.md).
 // - Bonds: groups of 4 (the 4 first indices, the 4 second indices, the 4
 //   rest lengths, the 4 stiffnesses: 96 contiguous bytes), in an order where
 //   no element is written by two bonds closer than kSpringWindow bonds apart,
@@ -249,6 +253,58 @@ __attribute__((target("avx2"))) inline void spring_groups_avx2(
   }
 }
 
+// Pack and unpack of a contiguous run of elements (packed slot e is model
+// element base + e): 4 elements at a time, the SoA arrays read and written
+// as vectors and transposed to and from the xyzw records (the gather loop
+// makes 12 scalar loads and 4 record stores for 4 elements). The same
+// values and the same additions, in the same order per element: the same
+// bits as the element-by-element loops.
+__attribute__((target("avx2"))) inline void pack_run_avx2(const double* __restrict px,
+                                                          const double* __restrict py,
+                                                          const double* __restrict pz, std::size_t count,
+                                                          Vec4* __restrict p, Vec4* __restrict f) {
+  const __m256d zero = _mm256_setzero_pd();
+  std::size_t e = 0;
+  for (; e + 4 <= count; e += 4) {
+    const __m256d x = _mm256_loadu_pd(px + e), y = _mm256_loadu_pd(py + e), z = _mm256_loadu_pd(pz + e);
+    const __m256d t0 = _mm256_unpacklo_pd(x, y);     // x0 y0 x2 y2
+    const __m256d t1 = _mm256_unpackhi_pd(x, y);     // x1 y1 x3 y3
+    const __m256d t2 = _mm256_unpacklo_pd(z, zero);  // z0 0 z2 0
+    const __m256d t3 = _mm256_unpackhi_pd(z, zero);  // z1 0 z3 0
+    _mm256_store_pd(&p[e].x, _mm256_permute2f128_pd(t0, t2, 0x20));
+    _mm256_store_pd(&p[e + 1].x, _mm256_permute2f128_pd(t1, t3, 0x20));
+    _mm256_store_pd(&p[e + 2].x, _mm256_permute2f128_pd(t0, t2, 0x31));
+    _mm256_store_pd(&p[e + 3].x, _mm256_permute2f128_pd(t1, t3, 0x31));
+    for (std::size_t k = 0; k < 4; ++k) _mm256_store_pd(&f[e + k].x, zero);
+  }
+  for (; e < count; ++e) {
+    p[e] = Vec4{px[e], py[e], pz[e], 0.0};
+    f[e] = Vec4{0.0, 0.0, 0.0, 0.0};
+  }
+}
+
+__attribute__((target("avx2"))) inline void unpack_run_avx2(const Vec4* __restrict f, std::size_t count,
+                                                            double* __restrict fx, double* __restrict fy,
+                                                            double* __restrict fz) {
+  std::size_t e = 0;
+  for (; e + 4 <= count; e += 4) {
+    const __m256d r0 = _mm256_load_pd(&f[e].x), r1 = _mm256_load_pd(&f[e + 1].x);
+    const __m256d r2 = _mm256_load_pd(&f[e + 2].x), r3 = _mm256_load_pd(&f[e + 3].x);
+    const __m256d t0 = _mm256_unpacklo_pd(r0, r1);  // x0 x1 z0 z1
+    const __m256d t1 = _mm256_unpackhi_pd(r0, r1);  // y0 y1 w0 w1
+    const __m256d t2 = _mm256_unpacklo_pd(r2, r3);  // x2 x3 z2 z3
+    const __m256d t3 = _mm256_unpackhi_pd(r2, r3);  // y2 y3 w2 w3
+    _mm256_storeu_pd(fx + e, _mm256_add_pd(_mm256_loadu_pd(fx + e), _mm256_permute2f128_pd(t0, t2, 0x20)));
+    _mm256_storeu_pd(fy + e, _mm256_add_pd(_mm256_loadu_pd(fy + e), _mm256_permute2f128_pd(t1, t3, 0x20)));
+    _mm256_storeu_pd(fz + e, _mm256_add_pd(_mm256_loadu_pd(fz + e), _mm256_permute2f128_pd(t0, t2, 0x31)));
+  }
+  for (; e < count; ++e) {
+    fx[e] += f[e].x;
+    fy[e] += f[e].y;
+    fz[e] += f[e].z;
+  }
+}
+
 inline bool packed_springs_use_avx2() {
   static const bool yes = __builtin_cpu_supports("avx2");
   return yes;
@@ -342,9 +398,22 @@ class PackedSprings {
     pos_.assign(slots, Vec4{0, 0, 0, 0});
     force_.assign(slots, Vec4{0, 0, 0, 0});
     for (std::size_t t = 0; t < tasks_; ++t) pos_[n_ + 2 * t + 1].x = 1.0;  // dummy bond length 1
+    // a task whose range is a contiguous run of model elements (the whole
+    // lattice, a family of consecutive elements) packs and unpacks it with
+    // vector loads and stores
+    run_.assign(tasks_, 0);
+    for (std::size_t t = 0; t < tasks_; ++t) {
+      bool run = range_begin_[t + 1] > range_begin_[t];
+      for (std::size_t e = range_begin_[t] + 1; run && e < range_begin_[t + 1]; ++e)
+        run = global_[e] == global_[e - 1] + 1;
+      run_[t] = run;
+    }
   }
 
   std::size_t tasks() const { return tasks_; }
+  // task t's elements are consecutive model elements (packed and unpacked
+  // with vector loads and stores)
+  bool packs_a_run(std::size_t t) const { return run_[t] != 0; }
 
  private:
   // Within each task's range, the halo elements (those a bond of another
@@ -392,6 +461,13 @@ class PackedSprings {
     Vec4* __restrict p = pos_.data();
     Vec4* __restrict f = force_.data();
     const Index* __restrict g = global_.data();
+#ifdef MYODEM_PACKED_SPRING_X86
+    if (run_[t] && detail::packed_springs_use_avx2()) {
+      const std::size_t b = range_begin_[t], base = g[b];
+      detail::pack_run_avx2(px + base, py + base, pz + base, range_begin_[t + 1] - b, p + b, f + b);
+      return;
+    }
+#endif
     for (std::size_t e = range_begin_[t]; e < range_begin_[t + 1]; ++e) {
       const Index i = g[e];
       p[e] = Vec4{px[i], py[i], pz[i], 0.0};
@@ -419,6 +495,13 @@ class PackedSprings {
       detail::spring_groups_scalar<false>(one_[t].data(), one_bonds_[t], ratio_, p, f);
     }
     const Index* g = global_.data();
+#ifdef MYODEM_PACKED_SPRING_X86
+    if (simd && run_[t] && detail::packed_springs_use_avx2()) {
+      const std::size_t b = range_begin_[t], base = g[b];
+      detail::unpack_run_avx2(f + b, range_begin_[t + 1] - b, fx + base, fy + base, fz + base);
+      return;
+    }
+#endif
     for (std::size_t e = range_begin_[t]; e < range_begin_[t + 1]; ++e) {
       const Index i = g[e];
       fx[i] += f[e].x;
@@ -442,6 +525,7 @@ class PackedSprings {
   std::vector<std::size_t> both_bonds_, one_bonds_;  // real bonds of each task (the rest is padding)
   std::vector<Vec4> pos_, force_;  // n elements, then 2 dummy slots per task
   std::vector<Index> global_;      // packed slot -> element of the model
+  std::vector<char> run_;          // task t's range: model elements global_[begin] + 0, 1, ...?
 };
 
 }  // namespace myodem

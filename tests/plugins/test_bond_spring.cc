@@ -141,6 +141,51 @@ TEST(BondSpringKernel, PackedMatchesTheReferenceLoop) {
   }
 }
 
+// a family whose elements are consecutive model elements (here 5 to 1077
+// of the lattice's 1,080: an offset, and 1,073 = 4 x 268 + 1 elements, so
+// the vector pack and unpack have a remainder) packs and unpacks them with
+// vector loads and stores: the reference forces, on those elements only,
+// and the bits of the element-by-element unpack (simd = false)
+TEST(BondSpringKernel, AFamilyOfConsecutiveElementsGivesTheReferenceForces) {
+  const Jittered L = jittered_lattice();
+  const Index lo = 5, hi = 1078;
+  Jittered run = L;
+  run.first.clear();
+  run.second.clear();
+  run.rest.clear();
+  run.stiffness.clear();
+  for (std::size_t b = 0; b < L.first.size(); ++b)
+    if (L.first[b] >= lo && L.first[b] < hi && L.second[b] >= lo && L.second[b] < hi) {
+      run.first.push_back(L.first[b]);
+      run.second.push_back(L.second[b]);
+      run.rest.push_back(L.rest[b]);
+      run.stiffness.push_back(L.stiffness[b]);
+    }
+  PackedSprings packed;
+  packed.build(run.size(), run.first, run.second, run.rest, run.stiffness, 1e-3, 1);
+  EXPECT_TRUE(packed.packs_a_run(0));
+  Forces f(run.size()), scalar(run.size());
+  for (Forces* h : {&f, &scalar}) std::fill(h->y.begin(), h->y.end(), 2.0);  // added to
+  packed.accumulate(run.px.data(), run.py.data(), run.pz.data(), f.x.data(), f.y.data(), f.z.data());
+  packed.accumulate(run.px.data(), run.py.data(), run.pz.data(), scalar.x.data(), scalar.y.data(),
+                    scalar.z.data(), /*simd=*/false);
+  Forces g = reference(run, 1e-3);
+  for (std::size_t i = 0; i < run.size(); ++i) g.y[i] += 2.0;
+  expect_close(f, g);
+  for (std::size_t i = 0; i < run.size(); ++i)
+    if (i < static_cast<std::size_t>(lo) || i >= static_cast<std::size_t>(hi)) {
+      EXPECT_EQ(f.x[i], 0.0) << i;
+      EXPECT_EQ(f.y[i], 2.0) << i;
+    }
+  EXPECT_EQ(f.x, scalar.x);
+  EXPECT_EQ(f.y, scalar.y);
+  EXPECT_EQ(f.z, scalar.z);
+  // shuffled elements are not a run: the gather loops
+  PackedSprings few;
+  few.build(L.size(), {7, 3}, {3, 900}, {1e-3, 1e-3}, {1.0, 1.0}, 1.0, 1);
+  EXPECT_FALSE(few.packs_a_run(0));
+}
+
 // a family of a few bonds (1 to 4 groups of 4, the last one padded) runs
 // the scalar loop over its real bonds only: the forces of the reference
 // loop, on every element and only there; 5 groups and more run AVX2, with
