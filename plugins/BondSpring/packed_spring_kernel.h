@@ -525,7 +525,7 @@ class PackedSprings {
   std::vector<std::size_t> both_bonds_, one_bonds_;  // real bonds of each task (the rest is padding)
   std::vector<Vec4> pos_, force_;  // n elements, then 2 dummy slots per task
   std::vector<Index> global_;      // packed slot -> element of the model
-  std::vector<char> run_;          // task t's range: model elements global_[begin] + 0, 1, ...?
+  std::vector<char> run_;          // 1 if task t's range is model elements global_[begin] + 0, 1, 2, ...
 };
 
 }  // namespace myodem
