@@ -291,9 +291,7 @@ TEST(BondSpringPlugin, OneBondFollowsTheClosedForms) {
     Model& model = run.model();
     const BondFamily& family = model.find_bond_family("lattice");
     ASSERT_EQ(family.size(), 1u);
-    PluginInstance* spring = nullptr;
-    for (auto& inst : run.experiment->instances)
-      if (inst->name() == "BondSpring") spring = inst.get();
+    PluginInstance* spring = run.instance("BondSpring");
     ASSERT_NE(spring, nullptr);
     State& s = model.state();
     const Index i = family.first[0], j = family.second[0];

@@ -92,9 +92,7 @@ TEST_P(ActiveFiberLawParameters, AppliesEquation1ToTheFiberSpring) {
                                   dir / "run");
   ASSERT_EQ(run.record().status, "completed") << run.record().message;
   Model& model = run.model();
-  PluginInstance* law = nullptr;
-  for (auto& inst : run.experiment->instances)
-    if (inst->name() == "ActiveFiberLaw") law = inst.get();
+  PluginInstance* law = run.instance("ActiveFiberLaw");
   ASSERT_NE(law, nullptr);
   const BondFamily& fiber = model.find_bond_family("fiber");
   ASSERT_EQ(fiber.size(), 1u);
@@ -157,9 +155,7 @@ TEST_F(PluginKernels, ActiveFiberLawThreadsGiveTheOneThreadBits) {
     ASSERT_EQ(run.record().status, "completed") << run.record().message;
     ASSERT_DOUBLE_EQ(run.final("activate", "alpha"), 0.8);
     Model& model = run.model();
-    PluginInstance* law = nullptr;
-    for (auto& inst : run.experiment->instances)
-      if (inst->name() == "ActiveFiberLaw") law = inst.get();
+    PluginInstance* law = run.instance("ActiveFiberLaw");
     ASSERT_NE(law, nullptr);
     State& s = model.state();
     const BondFamily& fiber = model.find_bond_family("fiber");
@@ -213,9 +209,7 @@ TEST_F(PluginKernels, AlphaRampPublishesEquation2) {
   EXPECT_EQ(run.final("stretch", "alpha"), 0.0);
   EXPECT_DOUBLE_EQ(run.final("activate", "alpha"), 0.5);
   // and along the ramp, through the plugin's begin_step
-  PluginInstance* ramp = nullptr;
-  for (auto& inst : run.experiment->instances)
-    if (inst->name() == "AlphaRamp") ramp = inst.get();
+  PluginInstance* ramp = run.instance("AlphaRamp");
   ASSERT_NE(ramp, nullptr);
   OdeContacts contacts;
   Context ctx{run.model(), contacts};

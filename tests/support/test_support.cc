@@ -55,6 +55,12 @@ double Run::final(const std::string& label, const std::string& quantity) const {
   throw Error("no step " + label);
 }
 
+PluginInstance* Run::instance(const std::string& name) const {
+  for (const auto& inst : experiment->instances)
+    if (inst->name() == name) return inst.get();
+  return nullptr;
+}
+
 Run run_experiment(const fs::path& file, const std::map<std::string, std::string>& overrides, const fs::path& run_dir,
                    int threads) {
   Run run;

@@ -46,6 +46,8 @@ struct Run {
   Model& model() { return simulation->model(); }
   // the final value of `quantity` at the end of step `label`
   double final(const std::string& label, const std::string& quantity) const;
+  // the experiment's first instance of the plugin `name` (nullptr if none)
+  PluginInstance* instance(const std::string& name) const;
 };
 Run run_experiment(const std::filesystem::path& file, const std::map<std::string, std::string>& overrides,
                    const std::filesystem::path& run_dir, int threads = 1);
