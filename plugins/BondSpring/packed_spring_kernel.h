@@ -1,6 +1,21 @@
 // BondSpring's packed kernel: the springs of one family in a kernel-private
 // layout, rebuilt once at init.
 //
+// - Stencil spans first: bonds e -- e + off (either end first) of one task
+//   for runs of consecutive model elements e, the lanes between them holes
+//   of stiffness 0 (at most kStencilGap - 1 in a row; a span needs
+//   kStencilMinBonds bonds). A lattice numbered along its rows (BuildLattice
+//   in natural order) is all spans, one per neighbour offset and z-plane or
+//   task, but its crossing bonds; an unstructured family has few or none.
+//   They run on the host's SoA arrays directly, 8 bonds a chunk (AVX-512
+//   where the CPU has it, else two AVX2 vectors, else the scalar loop: the
+//   same bits), the positions and forces of 8 consecutive elements at each
+//   end read and written as vectors: no gather, no pack, no unpack. Run
+//   in blocks of kStencilBlock model elements, every offset's piece of a
+//   block after the other, so that a block and its neighbours stay in the
+//   cache. 1.7x the bond updates per second of the packed layout on the
+//   bench lattices (bench/README.md). Every other bond takes the packed
+//   layout:
 // - Elements: positions and forces as padded xyzw records (32 bytes, one
 //   aligned load or store per element access), packed from the host's SoA
 //   State at the start of each force call and added back at its end. Only
@@ -26,12 +41,14 @@
 //   loop, over its real bonds only. (A float reciprocal square root with
 //   three Newton steps in double was measured slower than vsqrtpd + vdivpd
 //   on the Zen 5 machine of bench/README.md.)
-// - Threads: the (packed) elements are split into `threads` ranges; task t owns range
-//   t and computes the bonds with both ends in it, plus one-sided copies of
-//   the bonds that cross into another range (it adds only its own end's
-//   force; the other range's task adds the other end). No task writes
-//   another's elements, no serial remainder, and the result is the same
-//   bits for a given thread count.
+// - Threads: the family's elements are split into `threads` ranges of
+//   model elements (cut_); task t owns range t and computes its stencil
+//   spans (both ends in it) and the packed bonds with both ends in it, plus
+//   one-sided copies of the bonds that cross into another range (it adds
+//   only its own end's force; the other range's task adds the other end).
+//   No task writes another's elements (a hole lane adds +-0 to elements
+//   of its own range only), no serial remainder, and the result is the
+//   same bits for a given thread count.
 //
 // Forces equal reference_spring_forces (bond_spring_kernel.h) up to
 // rounding (the summation order differs). Bond lengths must be > 0.
@@ -70,6 +87,14 @@ inline constexpr std::size_t kSpringWindow = 16;  // bonds between two writes of
 inline constexpr std::size_t kSpringLookahead = 64;
 // at most this many groups in a task: the scalar loop instead of AVX2
 inline constexpr std::size_t kScalarGroups = 4;
+// stencil spans (bonds e -- e + off for runs of consecutive elements e): at
+// most this many elements from one bond's lower end to the next (the
+// elements between are holes), at least this many bonds, and run in blocks
+// of this many model elements
+inline constexpr std::size_t kStencilGap = 4;
+inline constexpr std::size_t kStencilMinBonds = 32;
+inline constexpr std::size_t kStencilBlock = 256;
+inline constexpr std::size_t kStencilChunk = 8;  // lanes whose forces are added together
 
 namespace detail {
 
@@ -305,6 +330,153 @@ __attribute__((target("avx2"))) inline void unpack_run_avx2(const Vec4* __restri
   }
 }
 
+#endif  // MYODEM_PACKED_SPRING_X86
+
+// smallest length of a stencil lane: a hole (no bond, stiffness 0) between
+// two elements at the same place adds 0, not NaN; a bond is never this short
+inline constexpr double kStencilMinLength = 1e-300;
+
+// A stencil span: the bonds e -- e + off for the `count` model elements e
+// from `start` (lane m: e = start + m), with their own rest lengths and
+// stiffnesses (0 for the lanes without a bond: a hole, which adds +-0).
+// The positions are read from, and the forces added to, the host's SoA
+// arrays directly: 4 consecutive bonds are 4 consecutive elements at each
+// end, so vector loads and stores replace the gathers, the pack and the
+// unpack. Forces are added in chunks of kStencilChunk lanes, first ends
+// then second ends: the scalar loop below, the AVX2 and the AVX-512 ones
+// add the same values in the same order (the same bits).
+inline void stencil_span_scalar(std::size_t start, std::size_t count, std::size_t off,
+                                const double* __restrict l0, const double* __restrict k,
+                                double compression_ratio, const double* px, const double* py,
+                                const double* pz, double* fx, double* fy, double* fz,
+                                std::size_t from = 0) {
+  for (std::size_t m0 = from; m0 < count; m0 += kStencilChunk) {
+    const std::size_t lanes = std::min(kStencilChunk, count - m0);
+    double sx[kStencilChunk], sy[kStencilChunk], sz[kStencilChunk];
+    for (std::size_t c = 0; c < lanes; ++c) {
+      const std::size_t m = m0 + c, i = start + m, j = i + off;
+      const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
+      const double length = std::max(std::sqrt(dx * dx + dy * dy + dz * dz), kStencilMinLength);
+      const double elongation = length - l0[m];
+      const double factor = elongation > 0.0 ? 1.0 : compression_ratio;
+      const double scale = k[m] * factor * elongation / length;
+      sx[c] = scale * dx;
+      sy[c] = scale * dy;
+      sz[c] = scale * dz;
+    }
+    for (std::size_t c = 0; c < lanes; ++c) {
+      const std::size_t i = start + m0 + c;
+      fx[i] += sx[c];
+      fy[i] += sy[c];
+      fz[i] += sz[c];
+    }
+    for (std::size_t c = 0; c < lanes; ++c) {
+      const std::size_t j = start + m0 + c + off;
+      fx[j] -= sx[c];
+      fy[j] -= sy[c];
+      fz[j] -= sz[c];
+    }
+  }
+}
+
+#ifdef MYODEM_PACKED_SPRING_X86
+__attribute__((target("avx2"))) inline void stencil_span_avx2(
+    std::size_t start, std::size_t count, std::size_t off, const double* __restrict l0,
+    const double* __restrict k, double compression_ratio, const double* px, const double* py,
+    const double* pz, double* fx, double* fy, double* fz) {
+  const __m256d one = _mm256_set1_pd(1.0);
+  const __m256d ratio = _mm256_set1_pd(compression_ratio);
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d min_length = _mm256_set1_pd(kStencilMinLength);
+  const double *ax = px + start, *ay = py + start, *az = pz + start;
+  const double *bx = ax + off, *by = ay + off, *bz = az + off;
+  double *gx = fx + start, *gy = fy + start, *gz = fz + start;
+  double *hx = gx + off, *hy = gy + off, *hz = gz + off;
+  static_assert(kStencilChunk == 8);
+  std::size_t m = 0;
+  for (; m + 8 <= count; m += 8) {
+    __m256d sx[2], sy[2], sz[2];
+    for (std::size_t h = 0; h < 2; ++h) {
+      const std::size_t q = m + 4 * h;
+      const __m256d dx = _mm256_sub_pd(_mm256_loadu_pd(bx + q), _mm256_loadu_pd(ax + q));
+      const __m256d dy = _mm256_sub_pd(_mm256_loadu_pd(by + q), _mm256_loadu_pd(ay + q));
+      const __m256d dz = _mm256_sub_pd(_mm256_loadu_pd(bz + q), _mm256_loadu_pd(az + q));
+      const __m256d r2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                                       _mm256_mul_pd(dz, dz));
+      const __m256d length = _mm256_max_pd(_mm256_sqrt_pd(r2), min_length);
+      const __m256d elongation = _mm256_sub_pd(length, _mm256_loadu_pd(l0 + q));
+      const __m256d factor =
+          _mm256_blendv_pd(ratio, one, _mm256_cmp_pd(elongation, zero, _CMP_GT_OQ));
+      const __m256d scale = _mm256_div_pd(
+          _mm256_mul_pd(_mm256_mul_pd(_mm256_loadu_pd(k + q), factor), elongation), length);
+      sx[h] = _mm256_mul_pd(scale, dx);
+      sy[h] = _mm256_mul_pd(scale, dy);
+      sz[h] = _mm256_mul_pd(scale, dz);
+    }
+    for (std::size_t h = 0; h < 2; ++h) {
+      const std::size_t q = m + 4 * h;
+      _mm256_storeu_pd(gx + q, _mm256_add_pd(_mm256_loadu_pd(gx + q), sx[h]));
+      _mm256_storeu_pd(gy + q, _mm256_add_pd(_mm256_loadu_pd(gy + q), sy[h]));
+      _mm256_storeu_pd(gz + q, _mm256_add_pd(_mm256_loadu_pd(gz + q), sz[h]));
+    }
+    for (std::size_t h = 0; h < 2; ++h) {
+      const std::size_t q = m + 4 * h;
+      _mm256_storeu_pd(hx + q, _mm256_sub_pd(_mm256_loadu_pd(hx + q), sx[h]));
+      _mm256_storeu_pd(hy + q, _mm256_sub_pd(_mm256_loadu_pd(hy + q), sy[h]));
+      _mm256_storeu_pd(hz + q, _mm256_sub_pd(_mm256_loadu_pd(hz + q), sz[h]));
+    }
+  }
+  if (m < count)
+    stencil_span_scalar(start, count, off, l0, k, compression_ratio, px, py, pz, fx, fy, fz, m);
+}
+
+// the same with 8 lanes a vector, the last chunk masked. The arithmetic is
+// written with the _round_ intrinsics (round to nearest, as the others):
+// GCC contracts the plain ones' a * b + c into an FMA where the target has
+// FMA, as AVX-512 does, which would round differently from the scalar loop.
+__attribute__((target("avx512f"))) inline void stencil_span_avx512(
+    std::size_t start, std::size_t count, std::size_t off, const double* __restrict l0,
+    const double* __restrict k, double compression_ratio, const double* px, const double* py,
+    const double* pz, double* fx, double* fy, double* fz) {
+  static_assert(kStencilChunk == 8);
+  constexpr int kRound = _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC;
+  const __m512d one = _mm512_set1_pd(1.0);
+  const __m512d ratio = _mm512_set1_pd(compression_ratio);
+  const __m512d zero = _mm512_setzero_pd();
+  const __m512d min_length = _mm512_set1_pd(kStencilMinLength);
+  const double *ax = px + start, *ay = py + start, *az = pz + start;
+  const double *bx = ax + off, *by = ay + off, *bz = az + off;
+  double *gx = fx + start, *gy = fy + start, *gz = fz + start;
+  double *hx = gx + off, *hy = gy + off, *hz = gz + off;
+  for (std::size_t m = 0; m < count; m += 8) {
+    const __mmask8 w = count - m >= 8 ? 0xff : static_cast<__mmask8>((1u << (count - m)) - 1);
+    const __m512d dx = _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, bx + m), _mm512_maskz_loadu_pd(w, ax + m), kRound);
+    const __m512d dy = _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, by + m), _mm512_maskz_loadu_pd(w, ay + m), kRound);
+    const __m512d dz = _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, bz + m), _mm512_maskz_loadu_pd(w, az + m), kRound);
+    const __m512d r2 = _mm512_add_round_pd(_mm512_add_round_pd(_mm512_mul_round_pd(dx, dx, kRound), _mm512_mul_round_pd(dy, dy, kRound), kRound),
+                                     _mm512_mul_round_pd(dz, dz, kRound), kRound);
+    const __m512d length = _mm512_max_pd(_mm512_sqrt_round_pd(r2, kRound), min_length);
+    const __m512d elongation = _mm512_sub_round_pd(length, _mm512_maskz_loadu_pd(w, l0 + m), kRound);
+    const __m512d factor =
+        _mm512_mask_blend_pd(_mm512_cmp_pd_mask(elongation, zero, _CMP_GT_OQ), ratio, one);
+    const __m512d scale = _mm512_div_round_pd(
+        _mm512_mul_round_pd(_mm512_mul_round_pd(_mm512_maskz_loadu_pd(w, k + m), factor, kRound), elongation, kRound), length, kRound);
+    const __m512d sx = _mm512_mul_round_pd(scale, dx, kRound), sy = _mm512_mul_round_pd(scale, dy, kRound),
+                  sz = _mm512_mul_round_pd(scale, dz, kRound);
+    _mm512_mask_storeu_pd(gx + m, w, _mm512_add_round_pd(_mm512_maskz_loadu_pd(w, gx + m), sx, kRound));
+    _mm512_mask_storeu_pd(gy + m, w, _mm512_add_round_pd(_mm512_maskz_loadu_pd(w, gy + m), sy, kRound));
+    _mm512_mask_storeu_pd(gz + m, w, _mm512_add_round_pd(_mm512_maskz_loadu_pd(w, gz + m), sz, kRound));
+    _mm512_mask_storeu_pd(hx + m, w, _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, hx + m), sx, kRound));
+    _mm512_mask_storeu_pd(hy + m, w, _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, hy + m), sy, kRound));
+    _mm512_mask_storeu_pd(hz + m, w, _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, hz + m), sz, kRound));
+  }
+}
+
+inline bool packed_springs_use_avx512() {
+  static const bool yes = __builtin_cpu_supports("avx512f");
+  return yes;
+}
+
 inline bool packed_springs_use_avx2() {
   static const bool yes = __builtin_cpu_supports("avx2");
   return yes;
@@ -322,32 +494,66 @@ class PackedSprings {
   // not kept. `threads` >= 1 tasks, element range t = [t n / T, (t+1) n / T).
   void build(std::size_t elements, const std::vector<Index>& first_global,
              const std::vector<Index>& second_global, const std::vector<double>& rest_length,
-             const std::vector<double>& stiffness, double compression_ratio, int threads) {
-    // only the elements the family touches are packed, in their order: a
-    // small family (the MTJ, the tendon-epimysium links) of a large model
+             const std::vector<double>& stiffness, double compression_ratio, int threads,
+             bool stencils = true) {
+    tasks_ = static_cast<std::size_t>(std::max(1, threads));
+    ratio_ = compression_ratio;
+    // Which task owns which element: the family's elements (in model
+    // order) split into `tasks_` equal ranges; cut_[t] is the first model
+    // element of range t, so task t owns the model elements
+    // [cut_[t], cut_[t + 1]) and only ever writes their forces.
+    std::vector<char> touched(elements, 0);
+    for (Index e : first_global) touched[e] = 1;
+    for (Index e : second_global) touched[e] = 1;
+    std::vector<Index> family;
+    for (std::size_t e = 0; e < elements; ++e)
+      if (touched[e]) family.push_back(static_cast<Index>(e));
+    cut_.assign(tasks_ + 1, static_cast<Index>(elements));
+    for (std::size_t t = tasks_; t-- > 0;) {
+      const std::size_t b = t * family.size() / tasks_, e = (t + 1) * family.size() / tasks_;
+      cut_[t] = b < e ? family[b] : cut_[t + 1];  // an empty range owns nothing
+    }
+    cut_[0] = 0;
+    auto owner = [&](Index e) {
+      return static_cast<std::size_t>(std::upper_bound(cut_.begin(), cut_.end() - 1, e) - cut_.begin()) - 1;
+    };
+    // The stencil spans: bonds e -- e + off of one task for runs of
+    // consecutive e (a lattice numbered along its rows, a fiber's chain)
+    // take the SoA arrays directly; the rest, the "packed" bonds, the
+    // packed layout below.
+    std::vector<char> stencil(first_global.size(), 0);
+    build_stencils(first_global, second_global, rest_length, stiffness, owner, stencils, stencil);
+    // only the elements the packed bonds touch are packed, in their order:
+    // a small family (the MTJ, the tendon-epimysium links) of a large model
     // does not pay for packing the whole model every step
     std::vector<Index> local(elements, static_cast<Index>(-1));
-    for (Index e : first_global) local[e] = 0;
-    for (Index e : second_global) local[e] = 0;
+    for (std::size_t b = 0; b < first_global.size(); ++b)
+      if (!stencil[b]) local[first_global[b]] = local[second_global[b]] = 0;
     global_.clear();
     for (std::size_t e = 0; e < elements; ++e)
       if (local[e] == 0) {
         local[e] = static_cast<Index>(global_.size());
         global_.push_back(static_cast<Index>(e));
       }
-    std::vector<Index> first(first_global.size()), second(second_global.size());
-    for (std::size_t b = 0; b < first.size(); ++b) {
-      first[b] = local[first_global[b]];
-      second[b] = local[second_global[b]];
-    }
     n_ = global_.size();
-    tasks_ = static_cast<std::size_t>(std::max(1, threads));
-    ratio_ = compression_ratio;
     range_begin_.resize(tasks_ + 1);
-    for (std::size_t t = 0; t <= tasks_; ++t) range_begin_[t] = t * n_ / tasks_;
-    auto range_of = [&](Index e) {
-      return std::min(tasks_ - 1, static_cast<std::size_t>(e) * tasks_ / n_);
-    };
+    for (std::size_t t = 0; t <= tasks_; ++t)
+      range_begin_[t] = static_cast<std::size_t>(
+          std::lower_bound(global_.begin(), global_.end(), cut_[t]) - global_.begin());
+    range_begin_[tasks_] = n_;
+    std::vector<std::size_t> slot_owner(n_);
+    for (std::size_t t = 0; t < tasks_; ++t)
+      for (std::size_t e = range_begin_[t]; e < range_begin_[t + 1]; ++e) slot_owner[e] = t;
+    auto range_of = [&](Index e) { return slot_owner[e]; };
+    std::vector<Index> first, second;
+    std::vector<double> packed_rest, packed_stiffness;
+    for (std::size_t b = 0; b < first_global.size(); ++b)
+      if (!stencil[b]) {
+        first.push_back(local[first_global[b]]);
+        second.push_back(local[second_global[b]]);
+        packed_rest.push_back(rest_length[b]);
+        packed_stiffness.push_back(stiffness[b]);
+      }
     if (tasks_ > 1) gather_halos(first, second, range_of);
     // bonds of each task, sorted by first element (own end first)
     struct List {
@@ -365,10 +571,10 @@ class PackedSprings {
       const Index i = first[b], j = second[b];
       const std::size_t ri = range_of(i), rj = range_of(j);
       if (ri == rj) {
-        both[ri].add(i, j, rest_length[b], stiffness[b]);
+        both[ri].add(i, j, packed_rest[b], packed_stiffness[b]);
       } else {
-        one[ri].add(i, j, rest_length[b], stiffness[b]);
-        one[rj].add(j, i, rest_length[b], stiffness[b]);
+        one[ri].add(i, j, packed_rest[b], packed_stiffness[b]);
+        one[rj].add(j, i, packed_rest[b], packed_stiffness[b]);
       }
     }
     both_.assign(tasks_, {});
@@ -396,6 +602,7 @@ class PackedSprings {
     }
     const std::size_t slots = n_ + 2 * tasks_;
     pos_.assign(slots, Vec4{0, 0, 0, 0});
+    source_.assign(tasks_, Source{});
     force_.assign(slots, Vec4{0, 0, 0, 0});
     for (std::size_t t = 0; t < tasks_; ++t) pos_[n_ + 2 * t + 1].x = 1.0;  // dummy bond length 1
     // a task whose range is a contiguous run of model elements (the whole
@@ -411,6 +618,118 @@ class PackedSprings {
   }
 
   std::size_t tasks() const { return tasks_; }
+  // bonds taken by stencil spans, and their lanes (bonds + holes)
+  std::size_t stencil_bonds() const { return stencil_bonds_; }
+  std::size_t stencil_lanes() const { return stencil_rest_.size(); }
+  // false: the stencil spans run AVX2 even where AVX-512 is there (the
+  // tests compare both with the scalar loop; the same bits)
+  void allow_avx512(bool yes) { allow_avx512_ = yes; }
+
+ private:
+  // A stencil piece: lanes [start, start + count) of the bonds e -- e + off
+  // (model elements), their parameters from `param` on.
+  struct StencilPiece {
+    Index start, count, off;
+    std::size_t param;
+  };
+
+  // Bonds of one task with the same offset off = hi - lo (ends in either
+  // order) whose lower ends follow each other at most kStencilGap apart
+  // form a span (the gaps are holes: stiffness 0); spans of at least
+  // kStencilMinBonds bonds are kept, cut into pieces at multiples of
+  // kStencilBlock model elements and run block by block, so that a block's
+  // elements and their neighbours stay in the cache while every offset
+  // touches them. Marks the bonds taken.
+  template <class Owner>
+  void build_stencils(const std::vector<Index>& a, const std::vector<Index>& b,
+                      const std::vector<double>& rest_length, const std::vector<double>& stiffness,
+                      const Owner& owner, bool enabled, std::vector<char>& taken) {
+    pieces_.assign(tasks_, {});
+    stencil_rest_.clear();
+    stencil_stiffness_.clear();
+    stencil_bonds_ = 0;
+    if (!enabled) return;
+    struct Candidate {
+      std::size_t task;
+      Index off, lo;
+      std::size_t bond;
+    };
+    std::vector<Candidate> c;
+    for (std::size_t q = 0; q < a.size(); ++q) {
+      const Index lo = std::min(a[q], b[q]), hi = std::max(a[q], b[q]);
+      if (lo == hi) continue;
+      const std::size_t t = owner(lo);
+      if (owner(hi) == t) c.push_back({t, static_cast<Index>(hi - lo), lo, q});
+    }
+    std::sort(c.begin(), c.end(), [](const Candidate& x, const Candidate& y) {
+      if (x.task != y.task) return x.task < y.task;
+      if (x.off != y.off) return x.off < y.off;
+      return x.lo != y.lo ? x.lo < y.lo : x.bond < y.bond;
+    });
+    struct Span {
+      Index start, count, off;
+      std::size_t param;
+    };
+    std::vector<std::vector<Span>> spans(tasks_);
+    for (std::size_t s = 0; s < c.size();) {
+      std::size_t e = s + 1;
+      while (e < c.size() && c[e].task == c[s].task && c[e].off == c[s].off && c[e].lo > c[e - 1].lo &&
+             c[e].lo - c[e - 1].lo <= kStencilGap)
+        ++e;
+      if (e - s >= kStencilMinBonds) {
+        const Span span{c[s].lo, static_cast<Index>(c[e - 1].lo - c[s].lo + 1), c[s].off,
+                        stencil_rest_.size()};
+        stencil_rest_.resize(span.param + span.count, 1.0);
+        stencil_stiffness_.resize(span.param + span.count, 0.0);
+        for (std::size_t q = s; q < e; ++q) {
+          const std::size_t lane = span.param + (c[q].lo - c[s].lo);
+          stencil_rest_[lane] = rest_length[c[q].bond];
+          stencil_stiffness_[lane] = stiffness[c[q].bond];
+          taken[c[q].bond] = 1;
+        }
+        stencil_bonds_ += e - s;
+        spans[c[s].task].push_back(span);
+      }
+      s = e;
+    }
+    // pieces, block by block (within a block, in the spans' order)
+    for (std::size_t t = 0; t < tasks_; ++t) {
+      std::vector<StencilPiece> pieces;
+      for (const Span& sp : spans[t])
+        for (std::size_t lo = sp.start; lo < std::size_t{sp.start} + sp.count;) {
+          const std::size_t end =
+              std::min<std::size_t>(sp.start + sp.count, (lo / kStencilBlock + 1) * kStencilBlock);
+          pieces.push_back({static_cast<Index>(lo), static_cast<Index>(end - lo), sp.off,
+                            sp.param + (lo - sp.start)});
+          lo = end;
+        }
+      std::stable_sort(pieces.begin(), pieces.end(), [](const StencilPiece& x, const StencilPiece& y) {
+        return x.start / kStencilBlock < y.start / kStencilBlock;
+      });
+      pieces_[t] = std::move(pieces);
+    }
+  }
+
+  void stencil_forces(std::size_t t, double* fx, double* fy, double* fz, bool simd) const {
+    const Source& src = source_[t];
+    for (const StencilPiece& p : pieces_[t]) {
+      const double* l0 = stencil_rest_.data() + p.param;
+      const double* k = stencil_stiffness_.data() + p.param;
+#ifdef MYODEM_PACKED_SPRING_X86
+      if (simd && allow_avx512_ && detail::packed_springs_use_avx512()) {
+        detail::stencil_span_avx512(p.start, p.count, p.off, l0, k, ratio_, src.x, src.y, src.z, fx, fy, fz);
+        continue;
+      }
+      if (simd && detail::packed_springs_use_avx2()) {
+        detail::stencil_span_avx2(p.start, p.count, p.off, l0, k, ratio_, src.x, src.y, src.z, fx, fy, fz);
+        continue;
+      }
+#endif
+      detail::stencil_span_scalar(p.start, p.count, p.off, l0, k, ratio_, src.x, src.y, src.z, fx, fy, fz);
+    }
+  }
+
+ public:
   // task t's elements are consecutive model elements (packed and unpacked
   // with vector loads and stores)
   bool packs_a_run(std::size_t t) const { return run_[t] != 0; }
@@ -458,6 +777,7 @@ class PackedSprings {
   // Task t, first half: packs the positions of its element range and
   // clears their forces. All tasks must finish this before any runs forces().
   void pack(std::size_t t, const double* px, const double* py, const double* pz) {
+    source_[t] = Source{px, py, pz};
     Vec4* __restrict p = pos_.data();
     Vec4* __restrict f = force_.data();
     const Index* __restrict g = global_.data();
@@ -478,6 +798,7 @@ class PackedSprings {
   // Task t, second half: its bonds, then adds the forces of its element
   // range to fx, fy, fz. `simd` false: the scalar loop (for the tests).
   void forces(std::size_t t, double* fx, double* fy, double* fz, bool simd = true) {
+    stencil_forces(t, fx, fy, fz, simd);
     const Vec4* p = pos_.data();
     Vec4* f = force_.data();
 #ifdef MYODEM_PACKED_SPRING_X86
@@ -526,6 +847,15 @@ class PackedSprings {
   std::vector<Vec4> pos_, force_;  // n elements, then 2 dummy slots per task
   std::vector<Index> global_;      // packed slot -> element of the model
   std::vector<char> run_;          // 1 if task t's range is model elements global_[begin] + 0, 1, 2, ...
+  std::vector<Index> cut_;         // task t owns model elements [cut_[t], cut_[t + 1])
+  struct Source {
+    const double *x = nullptr, *y = nullptr, *z = nullptr;
+  };
+  std::vector<Source> source_;  // the positions pack(t) was given
+  std::vector<std::vector<StencilPiece>> pieces_;  // each task's stencil pieces, in run order
+  std::vector<double> stencil_rest_, stencil_stiffness_;  // per lane (holes: 1 m, 0 N/m)
+  std::size_t stencil_bonds_ = 0;
+  bool allow_avx512_ = true;
 };
 
 }  // namespace myodem

@@ -99,8 +99,11 @@ TEST(BondSpringKernel, MatchesTheReferenceLoop) {
 }
 
 // the packed kernel for 1, 2 and 3 tasks, bonds given in a shuffled order,
-// on forces that already hold something (the kernel adds to them); the AVX2
-// and the scalar loop give the same bits; a second call gives the same bits
+// on forces that already hold something (the kernel adds to them), with
+// and without stencil spans (the lattice's bonds e -- e + off along its
+// rows; without, every bond takes the packed layout); the vector loops
+// (AVX-512 where the CPU has it, AVX2) and the scalar loop give the same
+// bits; a second call gives the same bits
 TEST(BondSpringKernel, PackedMatchesTheReferenceLoop) {
   Jittered L = jittered_lattice();
   std::vector<std::size_t> order(L.first.size());
@@ -116,28 +119,37 @@ TEST(BondSpringKernel, PackedMatchesTheReferenceLoop) {
   for (double ratio : {1.0, 1e-3}) {
     Forces g = reference(L, ratio);
     for (std::size_t i = 0; i < L.size(); ++i) g.x[i] += 1.0;  // what was there before
-    for (int threads : {1, 2, 3}) {
-      SCOPED_TRACE(threads);
-      PackedSprings packed;
-      packed.build(L.size(), shuffled.first, shuffled.second, shuffled.rest, shuffled.stiffness, ratio,
-                   threads);
-      EXPECT_EQ(packed.tasks(), static_cast<std::size_t>(threads));
-      Forces f(L.size()), scalar(L.size()), again(L.size());
-      for (Forces* h : {&f, &scalar, &again}) std::fill(h->x.begin(), h->x.end(), 1.0);
-      packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), f.x.data(), f.y.data(), f.z.data());
-      packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), scalar.x.data(), scalar.y.data(),
-                        scalar.z.data(), /*simd=*/false);
-      // the tasks in the reverse order: they are independent
-      for (std::size_t t = packed.tasks(); t-- > 0;) packed.pack(t, L.px.data(), L.py.data(), L.pz.data());
-      for (std::size_t t = packed.tasks(); t-- > 0;) packed.forces(t, again.x.data(), again.y.data(), again.z.data());
-      expect_close(f, g);
-      EXPECT_EQ(f.x, scalar.x);
-      EXPECT_EQ(f.y, scalar.y);
-      EXPECT_EQ(f.z, scalar.z);
-      EXPECT_EQ(f.x, again.x);
-      EXPECT_EQ(f.y, again.y);
-      EXPECT_EQ(f.z, again.z);
-    }
+    for (int threads : {1, 2, 3})
+      for (bool stencils : {true, false}) {
+        SCOPED_TRACE(threads);
+        SCOPED_TRACE(stencils);
+        PackedSprings packed;
+        packed.build(L.size(), shuffled.first, shuffled.second, shuffled.rest, shuffled.stiffness, ratio,
+                     threads, stencils);
+        EXPECT_EQ(packed.tasks(), static_cast<std::size_t>(threads));
+        if (stencils)  // all but the bonds that cross two tasks' ranges
+          EXPECT_GT(packed.stencil_bonds(), L.first.size() * 4 / 5);
+        else
+          EXPECT_EQ(packed.stencil_bonds(), 0u);
+        Forces f(L.size()), scalar(L.size()), again(L.size()), avx2(L.size());
+        for (Forces* h : {&f, &scalar, &again, &avx2}) std::fill(h->x.begin(), h->x.end(), 1.0);
+        packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), f.x.data(), f.y.data(), f.z.data());
+        packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), scalar.x.data(), scalar.y.data(),
+                          scalar.z.data(), /*simd=*/false);
+        // the tasks in the reverse order: they are independent
+        for (std::size_t t = packed.tasks(); t-- > 0;) packed.pack(t, L.px.data(), L.py.data(), L.pz.data());
+        for (std::size_t t = packed.tasks(); t-- > 0;)
+          packed.forces(t, again.x.data(), again.y.data(), again.z.data());
+        packed.allow_avx512(false);
+        packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), avx2.x.data(), avx2.y.data(), avx2.z.data());
+        expect_close(f, g);
+        for (const Forces* h : {&scalar, &again, &avx2}) {
+          SCOPED_TRACE(h == &scalar ? "scalar" : h == &again ? "tasks in reverse" : "avx2");
+          EXPECT_EQ(f.x, h->x);
+          EXPECT_EQ(f.y, h->y);
+          EXPECT_EQ(f.z, h->z);
+        }
+      }
   }
 }
 
@@ -161,8 +173,8 @@ TEST(BondSpringKernel, AFamilyOfConsecutiveElementsGivesTheReferenceForces) {
       run.rest.push_back(L.rest[b]);
       run.stiffness.push_back(L.stiffness[b]);
     }
-  PackedSprings packed;
-  packed.build(run.size(), run.first, run.second, run.rest, run.stiffness, 1e-3, 1);
+  PackedSprings packed;  // no stencil spans: every bond in the packed layout
+  packed.build(run.size(), run.first, run.second, run.rest, run.stiffness, 1e-3, 1, /*stencils=*/false);
   EXPECT_TRUE(packed.packs_a_run(0));
   Forces f(run.size()), scalar(run.size());
   for (Forces* h : {&f, &scalar}) std::fill(h->y.begin(), h->y.end(), 2.0);  // added to
@@ -186,6 +198,78 @@ TEST(BondSpringKernel, AFamilyOfConsecutiveElementsGivesTheReferenceForces) {
   EXPECT_FALSE(few.packs_a_run(0));
 }
 
+// Stencil spans on an irregular family: a third of the lattice's bonds
+// dropped at random (holes in the spans, and gaps that end them), the
+// bonds of every 37th element dropped (elements inside the tasks' ranges
+// that are not in the family: hole lanes touch them and must leave them
+// as they were), every 50th bond given twice (the second copy cannot
+// share the first's lane: the packed layout takes it), and some bonds
+// with their ends swapped. For 1 to 3 tasks: the reference forces, and the
+// bits of the scalar loop with AVX-512 (where the CPU has it) and AVX2.
+TEST(BondSpringKernel, StencilSpansOnAnIrregularFamilyGiveTheReferenceForces) {
+  const Jittered L = jittered_lattice();
+  Jittered fam = L;
+  fam.first.clear();
+  fam.second.clear();
+  fam.rest.clear();
+  fam.stiffness.clear();
+  std::mt19937_64 rng(11);
+  std::bernoulli_distribution keep(2.0 / 3.0);
+  for (std::size_t b = 0; b < L.first.size(); ++b) {
+    const Index i = L.first[b], j = L.second[b];
+    if (i % 37 == 0 || j % 37 == 0 || !keep(rng)) continue;
+    for (int copy = 0; copy < (b % 50 == 0 ? 2 : 1); ++copy) {
+      const bool swap = b % 7 == 0;
+      fam.first.push_back(swap ? j : i);
+      fam.second.push_back(swap ? i : j);
+      fam.rest.push_back(L.rest[b]);
+      fam.stiffness.push_back(L.stiffness[b]);
+    }
+  }
+  Forces g = reference(fam, 1e-3);
+  for (std::size_t i = 0; i < fam.size(); ++i) g.y[i] += 2.0;  // added to
+  for (int threads : {1, 2, 3}) {
+    SCOPED_TRACE(threads);
+    PackedSprings packed;
+    packed.build(fam.size(), fam.first, fam.second, fam.rest, fam.stiffness, 1e-3, threads);
+    EXPECT_GT(packed.stencil_bonds(), fam.first.size() / 4);  // 1,721-2,220 of 5,205
+    EXPECT_LT(packed.stencil_bonds(), fam.first.size());
+    EXPECT_GT(packed.stencil_lanes(), packed.stencil_bonds());  // holes
+    Forces f(fam.size()), scalar(fam.size()), avx2(fam.size());
+    for (Forces* h : {&f, &scalar, &avx2}) std::fill(h->y.begin(), h->y.end(), 2.0);
+    packed.accumulate(fam.px.data(), fam.py.data(), fam.pz.data(), f.x.data(), f.y.data(), f.z.data());
+    packed.accumulate(fam.px.data(), fam.py.data(), fam.pz.data(), scalar.x.data(), scalar.y.data(),
+                      scalar.z.data(), /*simd=*/false);
+    packed.allow_avx512(false);
+    packed.accumulate(fam.px.data(), fam.py.data(), fam.pz.data(), avx2.x.data(), avx2.y.data(),
+                      avx2.z.data());
+    expect_close(f, g);
+    for (std::size_t i = 0; i < fam.size(); i += 37) {  // not in the family
+      EXPECT_EQ(f.x[i], 0.0) << i;
+      EXPECT_EQ(f.y[i], 2.0) << i;
+      EXPECT_EQ(f.z[i], 0.0) << i;
+    }
+    for (const Forces* h : {&scalar, &avx2}) {
+      SCOPED_TRACE(h == &scalar ? "scalar" : "avx2");
+      EXPECT_EQ(f.x, h->x);
+      EXPECT_EQ(f.y, h->y);
+      EXPECT_EQ(f.z, h->z);
+    }
+    // each task alone: no element is written by two tasks (they run at once)
+    std::vector<int> writer(fam.size(), -1);
+    for (std::size_t t = 0; t < packed.tasks(); ++t) packed.pack(t, fam.px.data(), fam.py.data(), fam.pz.data());
+    for (std::size_t t = 0; t < packed.tasks(); ++t) {
+      Forces alone(fam.size());
+      packed.forces(t, alone.x.data(), alone.y.data(), alone.z.data());
+      for (std::size_t i = 0; i < fam.size(); ++i)
+        if (alone.x[i] != 0.0 || alone.y[i] != 0.0 || alone.z[i] != 0.0) {
+          EXPECT_EQ(writer[i], -1) << "element " << i << " written by tasks " << writer[i] << " and " << t;
+          writer[i] = static_cast<int>(t);
+        }
+    }
+  }
+}
+
 // a family of a few bonds (1 to 4 groups of 4, the last one padded) runs
 // the scalar loop over its real bonds only: the forces of the reference
 // loop, on every element and only there; 5 groups and more run AVX2, with
@@ -200,7 +284,7 @@ TEST(BondSpringKernel, AFewBondsGiveTheReferenceForces) {
     few.rest.resize(nb);
     few.stiffness.resize(nb);
     PackedSprings packed;
-    packed.build(few.size(), few.first, few.second, few.rest, few.stiffness, 1e-3, 1);
+    packed.build(few.size(), few.first, few.second, few.rest, few.stiffness, 1e-3, 1, /*stencils=*/false);
     Forces f(few.size()), scalar(few.size());
     packed.accumulate(few.px.data(), few.py.data(), few.pz.data(), f.x.data(), f.y.data(), f.z.data());
     packed.accumulate(few.px.data(), few.py.data(), few.pz.data(), scalar.x.data(), scalar.y.data(),
