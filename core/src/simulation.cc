@@ -645,8 +645,11 @@ void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
   stop_if_signalled();  // every time step and relaxation or Newton iteration
   timer.call(lists.begin, lists.begin_rows, context_, &Plugin::begin_step);
   timer.lap(HostPhase::kBeginStep);
-  // three stores an element: worth a second thread only for a very large model
-  clear_forces(model_.state(), context_.threads_for(model_.element_count() / 16));
+  // the integrator's split (same threads, same static ranges): each thread
+  // clears the force lines its core read in the last integration, rather
+  // than one core fetching the other's half (on the 40,000-element lattice,
+  // 2 threads: 8.7-9.2 us instead of 16.6-18.2 us; bench/README.md)
+  clear_forces(model_.state(), context_.threads_for(model_.element_count()));
   timer.lap(HostPhase::kClearForces);
   contacts_.update(model_);
   timer.lap(HostPhase::kContacts);

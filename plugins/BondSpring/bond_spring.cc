@@ -181,6 +181,12 @@ class BondSpring final : public myodem::Plugin {
       // (which read positions of the others' ranges) and adds its range's forces
       myodem::PackedSprings& packed = bonds_->packed;
       const std::size_t tasks = packed.tasks();
+      if (!packed.packs()) {  // stencil spans only (a lattice): one pass, no pack
+        myodem::run_tasks(threads_, tasks, [&](std::size_t t) {
+          packed.forces(t, s.px.data(), s.py.data(), s.pz.data(), s.fx.data(), s.fy.data(), s.fz.data());
+        });
+        return;
+      }
       myodem::run_tasks(threads_, tasks, [&](std::size_t t) {
         packed.pack(t, s.px.data(), s.py.data(), s.pz.data());
       });

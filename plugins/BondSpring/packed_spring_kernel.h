@@ -345,6 +345,9 @@ inline constexpr double kStencilMinLength = 1e-300;
 // unpack. Forces are added in chunks of kStencilChunk lanes, first ends
 // then second ends: the scalar loop below, the AVX2 and the AVX-512 ones
 // add the same values in the same order (the same bits).
+// kSides: 3 adds both ends' forces, 1 only the first end's (e), 2 only the
+// second end's (e + off): the bonds that cross into another task's range
+template <int kSides>
 inline void stencil_span_scalar(std::size_t start, std::size_t count, std::size_t off,
                                 const double* __restrict l0, const double* __restrict k,
                                 double compression_ratio, const double* px, const double* py,
@@ -364,13 +367,13 @@ inline void stencil_span_scalar(std::size_t start, std::size_t count, std::size_
       sy[c] = scale * dy;
       sz[c] = scale * dz;
     }
-    for (std::size_t c = 0; c < lanes; ++c) {
+    for (std::size_t c = 0; kSides & 1 && c < lanes; ++c) {
       const std::size_t i = start + m0 + c;
       fx[i] += sx[c];
       fy[i] += sy[c];
       fz[i] += sz[c];
     }
-    for (std::size_t c = 0; c < lanes; ++c) {
+    for (std::size_t c = 0; kSides & 2 && c < lanes; ++c) {
       const std::size_t j = start + m0 + c + off;
       fx[j] -= sx[c];
       fy[j] -= sy[c];
@@ -380,6 +383,7 @@ inline void stencil_span_scalar(std::size_t start, std::size_t count, std::size_
 }
 
 #ifdef MYODEM_PACKED_SPRING_X86
+template <int kSides>
 __attribute__((target("avx2"))) inline void stencil_span_avx2(
     std::size_t start, std::size_t count, std::size_t off, const double* __restrict l0,
     const double* __restrict k, double compression_ratio, const double* px, const double* py,
@@ -413,13 +417,13 @@ __attribute__((target("avx2"))) inline void stencil_span_avx2(
       sy[h] = _mm256_mul_pd(scale, dy);
       sz[h] = _mm256_mul_pd(scale, dz);
     }
-    for (std::size_t h = 0; h < 2; ++h) {
+    for (std::size_t h = 0; kSides & 1 && h < 2; ++h) {
       const std::size_t q = m + 4 * h;
       _mm256_storeu_pd(gx + q, _mm256_add_pd(_mm256_loadu_pd(gx + q), sx[h]));
       _mm256_storeu_pd(gy + q, _mm256_add_pd(_mm256_loadu_pd(gy + q), sy[h]));
       _mm256_storeu_pd(gz + q, _mm256_add_pd(_mm256_loadu_pd(gz + q), sz[h]));
     }
-    for (std::size_t h = 0; h < 2; ++h) {
+    for (std::size_t h = 0; kSides & 2 && h < 2; ++h) {
       const std::size_t q = m + 4 * h;
       _mm256_storeu_pd(hx + q, _mm256_sub_pd(_mm256_loadu_pd(hx + q), sx[h]));
       _mm256_storeu_pd(hy + q, _mm256_sub_pd(_mm256_loadu_pd(hy + q), sy[h]));
@@ -427,13 +431,14 @@ __attribute__((target("avx2"))) inline void stencil_span_avx2(
     }
   }
   if (m < count)
-    stencil_span_scalar(start, count, off, l0, k, compression_ratio, px, py, pz, fx, fy, fz, m);
+    stencil_span_scalar<kSides>(start, count, off, l0, k, compression_ratio, px, py, pz, fx, fy, fz, m);
 }
 
 // the same with 8 lanes a vector, the last chunk masked. The arithmetic is
 // written with the _round_ intrinsics (round to nearest, as the others):
 // GCC contracts the plain ones' a * b + c into an FMA where the target has
 // FMA, as AVX-512 does, which would round differently from the scalar loop.
+template <int kSides>
 __attribute__((target("avx512f"))) inline void stencil_span_avx512(
     std::size_t start, std::size_t count, std::size_t off, const double* __restrict l0,
     const double* __restrict k, double compression_ratio, const double* px, const double* py,
@@ -463,12 +468,16 @@ __attribute__((target("avx512f"))) inline void stencil_span_avx512(
         _mm512_mul_round_pd(_mm512_mul_round_pd(_mm512_maskz_loadu_pd(w, k + m), factor, kRound), elongation, kRound), length, kRound);
     const __m512d sx = _mm512_mul_round_pd(scale, dx, kRound), sy = _mm512_mul_round_pd(scale, dy, kRound),
                   sz = _mm512_mul_round_pd(scale, dz, kRound);
-    _mm512_mask_storeu_pd(gx + m, w, _mm512_add_round_pd(_mm512_maskz_loadu_pd(w, gx + m), sx, kRound));
+    if (kSides & 1) {
+      _mm512_mask_storeu_pd(gx + m, w, _mm512_add_round_pd(_mm512_maskz_loadu_pd(w, gx + m), sx, kRound));
     _mm512_mask_storeu_pd(gy + m, w, _mm512_add_round_pd(_mm512_maskz_loadu_pd(w, gy + m), sy, kRound));
     _mm512_mask_storeu_pd(gz + m, w, _mm512_add_round_pd(_mm512_maskz_loadu_pd(w, gz + m), sz, kRound));
-    _mm512_mask_storeu_pd(hx + m, w, _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, hx + m), sx, kRound));
+    }
+    if (kSides & 2) {
+      _mm512_mask_storeu_pd(hx + m, w, _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, hx + m), sx, kRound));
     _mm512_mask_storeu_pd(hy + m, w, _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, hy + m), sy, kRound));
     _mm512_mask_storeu_pd(hz + m, w, _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, hz + m), sz, kRound));
+    }
   }
 }
 
@@ -630,6 +639,7 @@ class PackedSprings {
   // (model elements), their parameters from `param` on.
   struct StencilPiece {
     Index start, count, off;
+    int sides;  // 3 both ends, 1 the first (e) only, 2 the second (e + off) only
     std::size_t param;
   };
 
@@ -649,8 +659,10 @@ class PackedSprings {
     stencil_stiffness_.clear();
     stencil_bonds_ = 0;
     if (!enabled) return;
+    // a bond whose ends two tasks own is a candidate of each, one-sided
     struct Candidate {
       std::size_t task;
+      int sides;
       Index off, lo;
       std::size_t bond;
     };
@@ -658,26 +670,38 @@ class PackedSprings {
     for (std::size_t q = 0; q < a.size(); ++q) {
       const Index lo = std::min(a[q], b[q]), hi = std::max(a[q], b[q]);
       if (lo == hi) continue;
-      const std::size_t t = owner(lo);
-      if (owner(hi) == t) c.push_back({t, static_cast<Index>(hi - lo), lo, q});
+      const std::size_t t = owner(lo), u = owner(hi);
+      const Index off = static_cast<Index>(hi - lo);
+      if (u == t) {
+        c.push_back({t, 3, off, lo, q});
+      } else {
+        c.push_back({t, 1, off, lo, q});
+        c.push_back({u, 2, off, lo, q});
+      }
     }
     std::sort(c.begin(), c.end(), [](const Candidate& x, const Candidate& y) {
       if (x.task != y.task) return x.task < y.task;
+      if (x.sides != y.sides) return x.sides > y.sides;
       if (x.off != y.off) return x.off < y.off;
       return x.lo != y.lo ? x.lo < y.lo : x.bond < y.bond;
     });
     struct Span {
       Index start, count, off;
+      int sides;
       std::size_t param;
     };
     std::vector<std::vector<Span>> spans(tasks_);
+    // a crossing bond is taken only if both of its one-sided copies are
+    std::vector<std::uint8_t> copies(a.size(), 0);
+    constexpr std::size_t kNoLane = static_cast<std::size_t>(-1);
+    std::vector<std::size_t> lane_of(c.size(), kNoLane);
     for (std::size_t s = 0; s < c.size();) {
       std::size_t e = s + 1;
-      while (e < c.size() && c[e].task == c[s].task && c[e].off == c[s].off && c[e].lo > c[e - 1].lo &&
-             c[e].lo - c[e - 1].lo <= kStencilGap)
+      while (e < c.size() && c[e].task == c[s].task && c[e].sides == c[s].sides && c[e].off == c[s].off &&
+             c[e].lo > c[e - 1].lo && c[e].lo - c[e - 1].lo <= kStencilGap)
         ++e;
       if (e - s >= kStencilMinBonds) {
-        const Span span{c[s].lo, static_cast<Index>(c[e - 1].lo - c[s].lo + 1), c[s].off,
+        const Span span{c[s].lo, static_cast<Index>(c[e - 1].lo - c[s].lo + 1), c[s].off, c[s].sides,
                         stencil_rest_.size()};
         stencil_rest_.resize(span.param + span.count, 1.0);
         stencil_stiffness_.resize(span.param + span.count, 0.0);
@@ -685,13 +709,22 @@ class PackedSprings {
           const std::size_t lane = span.param + (c[q].lo - c[s].lo);
           stencil_rest_[lane] = rest_length[c[q].bond];
           stencil_stiffness_[lane] = stiffness[c[q].bond];
-          taken[c[q].bond] = 1;
+          copies[c[q].bond] += c[q].sides == 3 ? 2 : 1;
+          lane_of[q] = lane;
         }
-        stencil_bonds_ += e - s;
         spans[c[s].task].push_back(span);
       }
       s = e;
     }
+    // a crossing bond with one copy in a span and the other not: that
+    // lane becomes a hole, and the packed layout takes the bond
+    for (std::size_t q = 0; q < c.size(); ++q)
+      if (lane_of[q] != kNoLane && copies[c[q].bond] == 1) stencil_stiffness_[lane_of[q]] = 0.0;
+    for (std::size_t q = 0; q < a.size(); ++q)
+      if (copies[q] == 2) {
+        taken[q] = 1;
+        ++stencil_bonds_;
+      }
     // pieces, block by block (within a block, in the spans' order)
     for (std::size_t t = 0; t < tasks_; ++t) {
       std::vector<StencilPiece> pieces;
@@ -699,7 +732,7 @@ class PackedSprings {
         for (std::size_t lo = sp.start; lo < std::size_t{sp.start} + sp.count;) {
           const std::size_t end =
               std::min<std::size_t>(sp.start + sp.count, (lo / kStencilBlock + 1) * kStencilBlock);
-          pieces.push_back({static_cast<Index>(lo), static_cast<Index>(end - lo), sp.off,
+          pieces.push_back({static_cast<Index>(lo), static_cast<Index>(end - lo), sp.off, sp.sides,
                             sp.param + (lo - sp.start)});
           lo = end;
         }
@@ -711,22 +744,33 @@ class PackedSprings {
   }
 
   void stencil_forces(std::size_t t, double* fx, double* fy, double* fz, bool simd) const {
+    for (const StencilPiece& p : pieces_[t]) switch (p.sides) {
+        case 3: stencil_piece<3>(t, p, fx, fy, fz, simd); break;
+        case 1: stencil_piece<1>(t, p, fx, fy, fz, simd); break;
+        default: stencil_piece<2>(t, p, fx, fy, fz, simd); break;
+      }
+  }
+
+  template <int kSides>
+  void stencil_piece(std::size_t t, const StencilPiece& p, double* fx, double* fy, double* fz,
+                     bool simd) const {
     const Source& src = source_[t];
-    for (const StencilPiece& p : pieces_[t]) {
-      const double* l0 = stencil_rest_.data() + p.param;
-      const double* k = stencil_stiffness_.data() + p.param;
+    const double* l0 = stencil_rest_.data() + p.param;
+    const double* k = stencil_stiffness_.data() + p.param;
 #ifdef MYODEM_PACKED_SPRING_X86
-      if (simd && allow_avx512_ && detail::packed_springs_use_avx512()) {
-        detail::stencil_span_avx512(p.start, p.count, p.off, l0, k, ratio_, src.x, src.y, src.z, fx, fy, fz);
-        continue;
-      }
-      if (simd && detail::packed_springs_use_avx2()) {
-        detail::stencil_span_avx2(p.start, p.count, p.off, l0, k, ratio_, src.x, src.y, src.z, fx, fy, fz);
-        continue;
-      }
-#endif
-      detail::stencil_span_scalar(p.start, p.count, p.off, l0, k, ratio_, src.x, src.y, src.z, fx, fy, fz);
+    if (simd && allow_avx512_ && detail::packed_springs_use_avx512()) {
+      detail::stencil_span_avx512<kSides>(p.start, p.count, p.off, l0, k, ratio_, src.x, src.y, src.z, fx,
+                                          fy, fz);
+      return;
     }
+    if (simd && detail::packed_springs_use_avx2()) {
+      detail::stencil_span_avx2<kSides>(p.start, p.count, p.off, l0, k, ratio_, src.x, src.y, src.z, fx, fy,
+                                        fz);
+      return;
+    }
+#endif
+    detail::stencil_span_scalar<kSides>(p.start, p.count, p.off, l0, k, ratio_, src.x, src.y, src.z, fx, fy,
+                                        fz);
   }
 
  public:
@@ -829,6 +873,15 @@ class PackedSprings {
       fy[i] += f[e].y;
       fz[i] += f[e].z;
     }
+  }
+
+  // false when every bond is in a stencil span: forces() with the positions
+  // then replaces pack() and forces() (no pack, one pass over the tasks)
+  bool packs() const { return n_ > 0; }
+  void forces(std::size_t t, const double* px, const double* py, const double* pz, double* fx, double* fy,
+              double* fz, bool simd = true) {
+    pack(t, px, py, pz);  // nothing to pack: keeps the positions for the spans
+    forces(t, fx, fy, fz, simd);
   }
 
   // serial convenience: every task in turn

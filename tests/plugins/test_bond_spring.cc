@@ -140,6 +140,20 @@ TEST(BondSpringKernel, PackedMatchesTheReferenceLoop) {
         for (std::size_t t = packed.tasks(); t-- > 0;) packed.pack(t, L.px.data(), L.py.data(), L.pz.data());
         for (std::size_t t = packed.tasks(); t-- > 0;)
           packed.forces(t, again.x.data(), again.y.data(), again.z.data());
+        // every bond of the whole lattice on one task is in a span: one pass
+        // with the positions, no pack
+        if (stencils && threads == 1) EXPECT_FALSE(packed.packs());
+        if (!stencils) EXPECT_TRUE(packed.packs());
+        if (!packed.packs()) {
+          Forces one_pass(L.size());
+          std::fill(one_pass.x.begin(), one_pass.x.end(), 1.0);
+          for (std::size_t t = 0; t < packed.tasks(); ++t)
+            packed.forces(t, L.px.data(), L.py.data(), L.pz.data(), one_pass.x.data(), one_pass.y.data(),
+                          one_pass.z.data());
+          EXPECT_EQ(f.x, one_pass.x);
+          EXPECT_EQ(f.y, one_pass.y);
+          EXPECT_EQ(f.z, one_pass.z);
+        }
         packed.allow_avx512(false);
         packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), avx2.x.data(), avx2.y.data(), avx2.z.data());
         expect_close(f, g);
