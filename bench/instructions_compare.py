@@ -13,7 +13,8 @@ Two rows are printed for each program:
   whole step  every instruction of the run loop (myodem_bench_step: clear,
               pack, kernel, unpack, integration; LAMMPS: its run loop)
   kernel      the bond force function alone (myodem:
-              detail::spring_groups_avx2 or _scalar, both variants;
+              detail::stencil_span_avx512, _avx2 or _scalar and
+              detail::spring_groups_avx2 or _scalar, every variant;
               LAMMPS: BondHarmonic::compute)
 Needs valgrind (Debian package valgrind) and, for the LAMMPS rows, lmp
 (Debian package lammps). Slow: valgrind runs the programs ~50x slower
@@ -34,7 +35,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from argtypes import positive_int
 
 COLLECTED_RE = re.compile(r"Collected\s*:\s*(\d+)")
-MYODEM_KERNEL_RE = re.compile(r"spring_groups_(avx2|scalar)<")
+MYODEM_KERNEL_RE = re.compile(r"(spring_groups|stencil_span)_(avx2|avx512|scalar)<")
 LAMMPS_KERNEL_RE = re.compile(r"BondHarmonic::compute\(")
 
 

@@ -13,9 +13,9 @@
 //   end read and written as vectors: no gather, no pack, no unpack. Run
 //   in blocks of kStencilBlock model elements, every offset's piece of a
 //   block after the other, so that a block and its neighbours stay in the
-//   cache. 1.7x the bond updates per second of the packed layout on the
-//   bench lattices (bench/README.md). Every other bond takes the packed
-//   layout:
+//   cache. 1.6-1.7x the whole step's bond updates per second of the
+//   packed layout on the bench lattices (bench/README.md). Every other
+//   bond takes the packed layout:
 // - Elements: positions and forces as padded xyzw records (32 bytes, one
 //   aligned load or store per element access), packed from the host's SoA
 //   State at the start of each force call and added back at its end. Only
