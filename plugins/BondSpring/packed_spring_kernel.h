@@ -161,6 +161,14 @@ inline std::vector<SpringGroup> make_groups(const std::vector<std::size_t>& orde
   return groups;
 }
 
+// a spring's force scale (force on the first end = scale x (p2 - p1)): the
+// scalar loops' operations in the order the vector ones follow
+inline double spring_scale(double length, double rest_length, double stiffness, double compression_ratio) {
+  const double elongation = length - rest_length;
+  const double factor = elongation > 0.0 ? 1.0 : compression_ratio;
+  return stiffness * factor * elongation / length;
+}
+
 // scalar version (CPUs without AVX2, and tasks of a few groups): the same
 // operations, bond by bond, over the first `nbonds` bond slots (the padding
 // after them writes only the dummy slots, so it is skipped)
@@ -173,9 +181,7 @@ inline void spring_groups_scalar(const SpringGroup* __restrict g, std::size_t nb
     const Index i = g[q].a[c], j = g[q].b[c];
     const double dx = p[j].x - p[i].x, dy = p[j].y - p[i].y, dz = p[j].z - p[i].z;
     const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
-    const double elongation = length - g[q].rest_length[c];
-    const double factor = elongation > 0.0 ? 1.0 : compression_ratio;
-    const double scale = g[q].stiffness[c] * factor * elongation / length;
+    const double scale = spring_scale(length, g[q].rest_length[c], g[q].stiffness[c], compression_ratio);
     f[i].x += scale * dx;
     f[i].y += scale * dy;
     f[i].z += scale * dz;
@@ -360,9 +366,7 @@ inline void stencil_span_scalar(std::size_t start, std::size_t count, std::size_
       const std::size_t m = m0 + c, i = start + m, j = i + off;
       const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
       const double length = std::max(std::sqrt(dx * dx + dy * dy + dz * dz), kStencilMinLength);
-      const double elongation = length - l0[m];
-      const double factor = elongation > 0.0 ? 1.0 : compression_ratio;
-      const double scale = k[m] * factor * elongation / length;
+      const double scale = spring_scale(length, l0[m], k[m], compression_ratio);
       sx[c] = scale * dx;
       sy[c] = scale * dy;
       sz[c] = scale * dz;
