@@ -34,8 +34,10 @@ find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(Boost REQUIRED)
 find_package(OpenMP)
 
-# kernels: no errno from sqrt so the arithmetic can vectorise
-set(MYODEM_KERNEL_FLAGS -fno-math-errno)
+# kernels: no errno from sqrt so the arithmetic can vectorise; no FMA
+# contraction (with -march=native or -mfma GCC would fuse a * b + c in some
+# loops and not others: the scalar and vector kernels would round apart)
+set(MYODEM_KERNEL_FLAGS -fno-math-errno -ffp-contract=off)
 
 include(MyodemPlugin)
 

@@ -27,7 +27,7 @@ add_library(myodem_bench_kernels INTERFACE)
 target_include_directories(myodem_bench_kernels INTERFACE
   ${MYODEM_ROOT}/core/include ${MYODEM_ROOT}/plugins ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_features(myodem_bench_kernels INTERFACE cxx_std_20)
-target_compile_options(myodem_bench_kernels INTERFACE -O3 -fno-math-errno
+target_compile_options(myodem_bench_kernels INTERFACE -O3 -fno-math-errno -ffp-contract=off
   $<$<BOOL:${MYODEM_BENCH_NATIVE}>:-march=native>)
 
 add_executable(bond_kernel_bench bond_kernel_bench.cc)

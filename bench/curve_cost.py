@@ -70,6 +70,9 @@ def main():
     ap.add_argument("--jobs", type=positive_int, default=2)
     ap.add_argument("--out", required=True, help="sweep folder (resumed if it holds this sweep)")
     ap.add_argument("--summary-only", action="store_true", help="only print the summary of --out")
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="one more override of the scenario, after the protocol's (repeatable), "
+                         "e.g. --set numbering=structured")
     a = ap.parse_args()
     fibers, radius, skin, other = RESOLUTIONS[a.resolution]
     here = os.path.dirname(os.path.abspath(__file__))
@@ -77,6 +80,10 @@ def main():
     cmd = [os.path.join(a.build, "bin", "myodem"), "sweep", scenario, "--vary", a.vary, "--out", a.out, "-j", str(a.jobs)]
     for s in ("fibers=" + fibers, "element_radius=" + radius, "contact_skin=" + skin, "solver=relax",
               "load_levels=4", "force_tolerance=1e-4", "stretch_duration=0.05", "settle=0", "ramp_duration=0.1") + other:
+        cmd += ["--set", s]
+    for s in a.set:
+        if "=" not in s:
+            ap.error("--set %r: expected NAME=VALUE" % s)
         cmd += ["--set", s]
     if a.continuation:
         cmd += ["--set", "stretch_levels=1", "--continuation", "stretch"]

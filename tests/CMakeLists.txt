@@ -19,6 +19,8 @@ function(myodem_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE myodem_test_support GTest::gtest_main)
+  # the kernels' flags: the tests compare their vector and scalar loops bit for bit
+  target_compile_options(${name} PRIVATE ${MYODEM_KERNEL_FLAGS})
   add_dependencies(${name} myodem)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
     PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT 600)

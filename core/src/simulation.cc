@@ -648,7 +648,7 @@ void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
   // the integrator's split (same threads, same static ranges): each thread
   // clears the force lines its core read in the last integration, rather
   // than one core fetching the other's half (on the 40,000-element lattice,
-  // 2 threads: 8.7-9.2 us instead of 16.6-18.2 us; bench/README.md)
+  // 2 threads: 8-10 us instead of 17-18 us a step; bench/README.md)
   clear_forces(model_.state(), context_.threads_for(model_.element_count()));
   timer.lap(HostPhase::kClearForces);
   contacts_.update(model_);

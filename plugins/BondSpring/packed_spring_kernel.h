@@ -91,8 +91,8 @@ inline constexpr std::size_t kScalarGroups = 4;
 // most this many elements from one bond's lower end to the next (the
 // elements between are holes), at least this many bonds, and run in blocks
 // of this many model elements
-inline constexpr std::size_t kStencilGap = 4;
-inline constexpr std::size_t kStencilMinBonds = 32;
+inline constexpr std::size_t kStencilGap = 8;
+inline constexpr std::size_t kStencilMinBonds = 16;
 inline constexpr std::size_t kStencilBlock = 256;
 inline constexpr std::size_t kStencilChunk = 8;  // lanes whose forces are added together
 
@@ -504,7 +504,9 @@ class PackedSprings {
   PackedSprings() = default;
 
   // bonds first[b] -- second[b] among `elements` elements; the arrays are
-  // not kept. `threads` >= 1 tasks, element range t = [t n / T, (t+1) n / T).
+  // not kept. `threads` >= 1 tasks: the family's n elements (in model
+  // order) split into ranges of n / T (cut_); `stencils` false: every bond
+  // in the packed layout (for the tests).
   void build(std::size_t elements, const std::vector<Index>& first_global,
              const std::vector<Index>& second_global, const std::vector<double>& rest_length,
              const std::vector<double>& stiffness, double compression_ratio, int threads,
@@ -634,6 +636,28 @@ class PackedSprings {
   // bonds taken by stencil spans, and their lanes (bonds + holes)
   std::size_t stencil_bonds() const { return stencil_bonds_; }
   std::size_t stencil_lanes() const { return stencil_rest_.size(); }
+  // crossing bonds one of whose one-sided copies was in a span and the
+  // other not (that lane made a hole, the bond given to the packed layout)
+  std::size_t split_bonds() const { return split_bonds_; }
+  // stencil pieces that add one end's forces only (crossing bonds)
+  std::size_t one_sided_pieces() const {
+    std::size_t n = 0;
+    for (const auto& pieces : pieces_)
+      for (const StencilPiece& p : pieces) n += p.sides != 3;
+    return n;
+  }
+  // every lane of every piece of task t, holes included, writes only
+  // elements task t owns (a check for the tests: a hole's +-0 cannot be
+  // seen in the forces)
+  bool pieces_write_own_elements() const {
+    for (std::size_t t = 0; t < tasks_; ++t)
+      for (const StencilPiece& p : pieces_[t]) {
+        const std::size_t lo = cut_[t], hi = cut_[t + 1], a = p.start, b = std::size_t{p.start} + p.count;
+        if (p.sides & 1 && (a < lo || b > hi)) return false;
+        if (p.sides & 2 && (a + p.off < lo || b + p.off > hi)) return false;
+      }
+    return true;
+  }
   // false: the stencil spans run AVX2 even where AVX-512 is there (the
   // tests compare both with the scalar loop; the same bits)
   void allow_avx512(bool yes) { allow_avx512_ = yes; }
@@ -662,6 +686,7 @@ class PackedSprings {
     stencil_rest_.clear();
     stencil_stiffness_.clear();
     stencil_bonds_ = 0;
+    split_bonds_ = 0;
     if (!enabled) return;
     // a bond whose ends two tasks own is a candidate of each, one-sided
     struct Candidate {
@@ -723,7 +748,10 @@ class PackedSprings {
     // a crossing bond with one copy in a span and the other not: that
     // lane becomes a hole, and the packed layout takes the bond
     for (std::size_t q = 0; q < c.size(); ++q)
-      if (lane_of[q] != kNoLane && copies[c[q].bond] == 1) stencil_stiffness_[lane_of[q]] = 0.0;
+      if (lane_of[q] != kNoLane && copies[c[q].bond] == 1) {
+        stencil_stiffness_[lane_of[q]] = 0.0;
+        ++split_bonds_;
+      }
     for (std::size_t q = 0; q < a.size(); ++q)
       if (copies[q] == 2) {
         taken[q] = 1;
@@ -912,6 +940,7 @@ class PackedSprings {
   std::vector<std::vector<StencilPiece>> pieces_;  // each task's stencil pieces, in run order
   std::vector<double> stencil_rest_, stencil_stiffness_;  // per lane (holes: 1 m, 0 N/m)
   std::size_t stencil_bonds_ = 0;
+  std::size_t split_bonds_ = 0;
   bool allow_avx512_ = true;
 };
 

@@ -49,6 +49,7 @@ pennate::Config parse(const Params& p) {
   c.ecm_axial_cutoff = p.real("ecm_axial_cutoff");
   c.ecm_axial_angle_deg = p.real("ecm_axial_angle");
   c.link_cutoff = p.real("link_cutoff");
+  c.structured_numbering = p.text("numbering") == "structured";
   return c;
 }
 
@@ -180,6 +181,11 @@ myodem::PluginDescriptor descriptor() {
                          "ECM pairs closer than this to the fiber direction go to family ecm_axial"),
       myodem::real_param("link_cutoff", "1.5", "1",
                          "reach of the mtj, epimysium and tendon_epimysium links, x 2*element_radius, in [1.2, 3]"),
+      myodem::choice_param("numbering", "morton", {"morton", "structured"},
+                           "element order: morton (a Morton curve of the cells) or structured (each layer's "
+                           "chains one after the other, each bottom to top, then the tendon lattices row by "
+                           "row, then the epimysium: most springs join e to e + a constant, which BondSpring "
+                           "runs as stencil spans, a step about 1.6x faster at the paper's resolution)"),
       myodem::real_param("muscle_density", "1060", "kg/m^3", "density of material 'muscle' (fiber elements)"),
       myodem::real_param("tendon_density", "1120", "kg/m^3", "density of material 'tendon' (tendons, fingers)"),
       myodem::real_param("epimysium_density", "1120", "kg/m^3", "density of material 'epimysium'"),

@@ -25,8 +25,8 @@
 //
 // make_plan() is analytic and cheap (the plugin calls it in its constructor
 // to refuse impossible parameters before anything runs); make_layout()
-// builds the elements, numbers them along a Morton curve and finds the
-// bonds.
+// builds the elements, numbers them along a Morton curve (or by structure:
+// Config::structured_numbering) and finds the bonds.
 #pragma once
 
 #include <algorithm>
@@ -61,6 +61,11 @@ struct Config {
   double ecm_axial_cutoff = 2.25;     // x spacing
   double ecm_axial_angle_deg = 30.0;  // cone around the fiber direction
   double link_cutoff = 1.5;           // x spacing: mtj, epimysium links
+  // element order: false, along a Morton curve of the cells; true, by
+  // structure: in each layer its chains (fiber and fingers) one after the
+  // other, each bottom to top, then the tendon lattices row by row, then
+  // the epimysium (most bonds then join e to e + a constant offset)
+  bool structured_numbering = false;
 };
 
 // An impossible configuration; param() names the parameter to change.
@@ -468,10 +473,18 @@ inline Layout make_layout(const Config& c) {
   out.fibers.assign(n_fibers, {});
   std::vector<std::uint32_t> finger_base;  // finger element next to the aponeurosis
   int fiber_offset = 0;
+  // each element's place in the structured numbering: group (chains,
+  // tendon lattices, oblique epimysium, sheets), then layer, then chain and
+  // index along it (lattice: row and column)
+  std::vector<std::uint64_t> structured_key;
+  auto key = [](std::uint64_t group, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
+    return group << 60 | a << 40 | (b & 0xfffff) << 20 | (c & 0xfffff);
+  };
   auto y_of = [&](int l) { return (l - 0.5 * (n_y - 1)) * s; };
   for (int l = 0; l < n_y; ++l) {
     const double y = y_of(l);
     for (const auto& q : pattern[l]) {
+      const std::size_t before = out.x.size();
       if (q.kind == 0) {
         const int f = (q.chain + l) % 2 == 0 ? c.finger_length : 0;
         const int id = fiber_offset + q.chain;
@@ -489,6 +502,13 @@ inline Layout make_layout(const Config& c) {
       } else {
         add(q.x, y, q.z, kEpimysium, -1, false, -1, -1);
       }
+      const auto L = static_cast<std::uint64_t>(l);
+      if (q.kind == 0)
+        structured_key.push_back(key(0, L, q.chain, q.index));
+      else if (q.kind == 1)  // side, layer, row (index), column (chain)
+        structured_key.push_back(key(1, static_cast<std::uint64_t>(q.side) << 16 | L, q.index, q.chain));
+      else
+        structured_key.push_back(key(2, L, before >> 20, before));
     }
     fiber_offset += p.per_layer[l];
   }
@@ -496,10 +516,15 @@ inline Layout make_layout(const Config& c) {
     const int l = sheet == 0 ? 0 : n_y - 1;
     const double y = sheet == 0 ? y_of(0) - s : y_of(n_y - 1) + s;
     for (const auto& q : pattern[l])
-      if (q.in_muscle) add(q.x, y, q.z, kEpimysium, -1, false, -1, -1);
+      if (q.in_muscle) {
+        structured_key.push_back(key(3, static_cast<std::uint64_t>(sheet), out.x.size() >> 20, out.x.size()));
+        add(q.x, y, q.z, kEpimysium, -1, false, -1, -1);
+      }
   }
+  if (structured_key.size() != out.size()) throw std::logic_error("pennate layout: a numbering key per element");
 
-  // Morton numbering on cells of the spacing, for memory locality
+  // Morton numbering on cells of the spacing, for memory locality, or the
+  // structured one (Config::structured_numbering)
   const std::size_t n = out.size();
   {
     const double xmin = *std::min_element(out.x.begin(), out.x.end());
@@ -511,6 +536,7 @@ inline Layout make_layout(const Config& c) {
       code[e] = detail::spread3(cell(out.x[e], xmin)) | detail::spread3(cell(out.y[e], ymin)) << 1 |
                 detail::spread3(cell(out.z[e], zmin)) << 2;
     }
+    if (c.structured_numbering) code = structured_key;
     std::vector<std::uint32_t> order(n), rank(n);
     std::iota(order.begin(), order.end(), 0u);
     std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return code[a] < code[b]; });

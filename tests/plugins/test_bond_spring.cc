@@ -127,10 +127,13 @@ TEST(BondSpringKernel, PackedMatchesTheReferenceLoop) {
         packed.build(L.size(), shuffled.first, shuffled.second, shuffled.rest, shuffled.stiffness, ratio,
                      threads, stencils);
         EXPECT_EQ(packed.tasks(), static_cast<std::size_t>(threads));
-        if (stencils)  // all but the bonds that cross two tasks' ranges
-          EXPECT_GT(packed.stencil_bonds(), L.first.size() * 4 / 5);
-        else
+        if (stencils) {  // nearly all: a few crossing bonds too few for a span
+          EXPECT_GT(packed.stencil_bonds(), L.first.size() * 9 / 10);
+          EXPECT_TRUE(packed.pieces_write_own_elements());
+          if (threads > 1) EXPECT_GT(packed.one_sided_pieces(), 0u);
+        } else {
           EXPECT_EQ(packed.stencil_bonds(), 0u);
+        }
         Forces f(L.size()), scalar(L.size()), again(L.size()), avx2(L.size());
         for (Forces* h : {&f, &scalar, &again, &avx2}) std::fill(h->x.begin(), h->x.end(), 1.0);
         packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), f.x.data(), f.y.data(), f.z.data());
@@ -217,9 +220,13 @@ TEST(BondSpringKernel, AFamilyOfConsecutiveElementsGivesTheReferenceForces) {
 // bonds of every 37th element dropped (elements inside the tasks' ranges
 // that are not in the family: hole lanes touch them and must leave them
 // as they were), every 50th bond given twice (the second copy cannot
-// share the first's lane: the packed layout takes it), and some bonds
-// with their ends swapped. For 1 to 3 tasks: the reference forces, and the
-// bits of the scalar loop with AVX-512 (where the CPU has it) and AVX2.
+// share the first's lane: it starts another span), and some bonds with
+// their ends swapped. For 1 to 16 tasks: the reference forces, and the
+// bits of the scalar loop with AVX-512 (where the CPU has it) and AVX2;
+// every piece writes only its task's elements; with 16 tasks (ranges of
+// about 60 elements, shorter than the largest offsets, 131) some crossing
+// bonds have one one-sided copy in a span and the other not, and are split
+// (the lane cleared, the bond packed: measured 491 of them).
 TEST(BondSpringKernel, StencilSpansOnAnIrregularFamilyGiveTheReferenceForces) {
   const Jittered L = jittered_lattice();
   Jittered fam = L;
@@ -242,10 +249,14 @@ TEST(BondSpringKernel, StencilSpansOnAnIrregularFamilyGiveTheReferenceForces) {
   }
   Forces g = reference(fam, 1e-3);
   for (std::size_t i = 0; i < fam.size(); ++i) g.y[i] += 2.0;  // added to
-  for (int threads : {1, 2, 3}) {
+  std::size_t split = 0;
+  for (int threads : {1, 2, 3, 5, 16}) {
     SCOPED_TRACE(threads);
     PackedSprings packed;
     packed.build(fam.size(), fam.first, fam.second, fam.rest, fam.stiffness, 1e-3, threads);
+    EXPECT_TRUE(packed.pieces_write_own_elements());
+    if (threads > 1) EXPECT_GT(packed.one_sided_pieces(), 0u);
+    split += packed.split_bonds();
     EXPECT_GT(packed.stencil_bonds(), fam.first.size() / 4);  // 1,721-2,220 of 5,205
     EXPECT_LT(packed.stencil_bonds(), fam.first.size());
     EXPECT_GT(packed.stencil_lanes(), packed.stencil_bonds());  // holes
@@ -282,6 +293,7 @@ TEST(BondSpringKernel, StencilSpansOnAnIrregularFamilyGiveTheReferenceForces) {
         }
     }
   }
+  EXPECT_GT(split, 0u);
 }
 
 // a family of a few bonds (1 to 4 groups of 4, the last one padded) runs

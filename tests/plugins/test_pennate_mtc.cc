@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -16,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "BondSpring/packed_spring_kernel.h"
+#include "BuildPennateMTC/pennate_layout.h"
 #include "test_support.h"
 
 namespace myodem {
@@ -325,6 +328,62 @@ TEST_F(PennateMTC, DefaultModelHas400FibersAtTwentyDegrees) {
   // fibers of 41 (fingers at both ends) or 45 elements
   for (const auto& chain : model.fibers()) EXPECT_TRUE(chain.size() == 41 || chain.size() == 45) << chain.size();
   EXPECT_EQ(components(model), 1u);
+}
+
+// The structured numbering: the Morton-numbered model's elements (the same
+// coordinates, roles, fibers) and bonds (each family's pairs) in another
+// order, each fiber's elements consecutive bottom to top, and, at 100 fibers
+// (r = 0.5 mm), most springs of each family but the MTJ in BondSpring's
+// stencil spans (measured at 10 / 20 / 40 degrees: fiber, ECM and ECM-axial
+// 99.6-100%, tendon 94.5-98.0%; with the Morton numbering 0-16% for these
+// families, 0-38% for all).
+TEST(PennateLayout, StructuredNumberingIsTheSameModelInStencilOrder) {
+  for (double angle : {10.0, 20.0, 40.0}) {
+    SCOPED_TRACE(angle);
+    pennate::Config c;
+    c.fibers = 100;
+    c.element_radius = 0.5e-3;
+    c.pennation_angle_deg = angle;
+    const pennate::Layout m = pennate::make_layout(c);
+    c.structured_numbering = true;
+    const pennate::Layout s = pennate::make_layout(c);
+    ASSERT_EQ(s.size(), m.size());
+    std::map<std::array<double, 3>, std::uint32_t> at;
+    for (std::uint32_t e = 0; e < m.size(); ++e) at[{m.x[e], m.y[e], m.z[e]}] = e;
+    ASSERT_EQ(at.size(), m.size());
+    std::vector<std::uint32_t> to_m(s.size());
+    for (std::uint32_t e = 0; e < s.size(); ++e) {
+      const auto it = at.find({s.x[e], s.y[e], s.z[e]});
+      ASSERT_NE(it, at.end()) << e;
+      to_m[e] = it->second;
+      EXPECT_EQ(s.role[e], m.role[to_m[e]]);
+      EXPECT_EQ(s.fiber[e], m.fiber[to_m[e]]);
+    }
+    for (int f = 0; f < pennate::kFamilyCount; ++f) {
+      SCOPED_TRACE(pennate::kFamilyNames[f]);
+      std::vector<std::pair<std::uint32_t, std::uint32_t>> ps, pm;
+      for (std::size_t b = 0; b < s.families[f].size(); ++b) {
+        const std::uint32_t a = to_m[s.families[f].first[b]], z = to_m[s.families[f].second[b]];
+        ps.push_back({std::min(a, z), std::max(a, z)});
+      }
+      for (std::size_t b = 0; b < m.families[f].size(); ++b)
+        pm.push_back({m.families[f].first[b], m.families[f].second[b]});
+      std::sort(ps.begin(), ps.end());
+      std::sort(pm.begin(), pm.end());
+      EXPECT_EQ(ps, pm);
+      PackedSprings spans, morton_spans;
+      const std::vector<double> ones(s.families[f].size(), 1.0);
+      spans.build(s.size(), s.families[f].first, s.families[f].second, ones, ones, 1.0, 1);
+      morton_spans.build(m.size(), m.families[f].first, m.families[f].second, ones, ones, 1.0, 1);
+      const double share = double(spans.stencil_bonds()) / s.families[f].size();
+      const double morton_share = double(morton_spans.stencil_bonds()) / m.families[f].size();
+      if (f == pennate::kFiber || f == pennate::kEcm || f == pennate::kEcmAxial) EXPECT_GT(share, 0.99);
+      if (f == pennate::kTendonFamily) EXPECT_GT(share, 0.9);
+      if (s.families[f].size() > 10000) EXPECT_LT(morton_share, 0.5);
+    }
+    for (const auto& fiber : s.fibers)
+      for (std::size_t k = 1; k < fiber.size(); ++k) EXPECT_EQ(fiber[k], fiber[k - 1] + 1);
+  }
 }
 
 TEST_F(PennateMTC, RefusesImpossibleParametersNamingThem) {

@@ -131,5 +131,20 @@ TEST(Architectures, PennateForceFallsFrom20To40Degrees) {
   EXPECT_GT(force["30"], force["40"]);
 }
 
+// The structured numbering (numbering="structured") builds the same model
+// in another element order: the same maximal isometric force as the Morton
+// numbering up to rounding (the coarse 20-degree model; the two differ by
+// about 1e-9 relative at the paper's resolution, relaxed, bench/README.md)
+TEST(Architectures, PennateStructuredNumberingGivesTheSameForce) {
+  std::map<std::string, std::string> overrides = {{"fibers", "24"},          {"element_radius", "1e-3"},
+                                                  {"aponeurosis_layers", "1"}, {"finger_length", "1"},
+                                                  {"angle", "20"}};
+  test::TempDir morton_dir{"pennate_morton"}, structured_dir{"pennate_structured"};
+  const double morton = max_isometric("pennate_mtc.xml", overrides, 24, 0.754, morton_dir);
+  overrides["numbering"] = "structured";
+  const double structured = max_isometric("pennate_mtc.xml", overrides, 24, 0.754, structured_dir);
+  EXPECT_NEAR(structured, morton, 1e-6 * morton);
+}
+
 }  // namespace
 }  // namespace myodem
