@@ -386,6 +386,16 @@ inline void stencil_span_scalar(std::size_t start, std::size_t count, std::size_
   }
 }
 
+// the first ends' (a, g) and second ends' (b, h) rows of a span's lanes
+struct SpanRows {
+  const double *ax, *ay, *az, *bx, *by, *bz;
+  double *gx, *gy, *gz, *hx, *hy, *hz;
+  SpanRows(std::size_t start, std::size_t off, const double* px, const double* py, const double* pz, double* fx,
+           double* fy, double* fz)
+      : ax(px + start), ay(py + start), az(pz + start), bx(ax + off), by(ay + off), bz(az + off),
+        gx(fx + start), gy(fy + start), gz(fz + start), hx(gx + off), hy(gy + off), hz(gz + off) {}
+};
+
 #ifdef MYODEM_PACKED_SPRING_X86
 template <int kSides>
 __attribute__((target("avx2"))) inline void stencil_span_avx2(
@@ -396,10 +406,7 @@ __attribute__((target("avx2"))) inline void stencil_span_avx2(
   const __m256d ratio = _mm256_set1_pd(compression_ratio);
   const __m256d zero = _mm256_setzero_pd();
   const __m256d min_length = _mm256_set1_pd(kStencilMinLength);
-  const double *ax = px + start, *ay = py + start, *az = pz + start;
-  const double *bx = ax + off, *by = ay + off, *bz = az + off;
-  double *gx = fx + start, *gy = fy + start, *gz = fz + start;
-  double *hx = gx + off, *hy = gy + off, *hz = gz + off;
+  const auto [ax, ay, az, bx, by, bz, gx, gy, gz, hx, hy, hz] = SpanRows(start, off, px, py, pz, fx, fy, fz);
   static_assert(kStencilChunk == 8);
   std::size_t m = 0;
   for (; m + 8 <= count; m += 8) {
@@ -453,10 +460,7 @@ __attribute__((target("avx512f"))) inline void stencil_span_avx512(
   const __m512d ratio = _mm512_set1_pd(compression_ratio);
   const __m512d zero = _mm512_setzero_pd();
   const __m512d min_length = _mm512_set1_pd(kStencilMinLength);
-  const double *ax = px + start, *ay = py + start, *az = pz + start;
-  const double *bx = ax + off, *by = ay + off, *bz = az + off;
-  double *gx = fx + start, *gy = fy + start, *gz = fz + start;
-  double *hx = gx + off, *hy = gy + off, *hz = gz + off;
+  const auto [ax, ay, az, bx, by, bz, gx, gy, gz, hx, hy, hz] = SpanRows(start, off, px, py, pz, fx, fy, fz);
   for (std::size_t m = 0; m < count; m += 8) {
     const __mmask8 w = count - m >= 8 ? 0xff : static_cast<__mmask8>((1u << (count - m)) - 1);
     const __m512d dx = _mm512_sub_round_pd(_mm512_maskz_loadu_pd(w, bx + m), _mm512_maskz_loadu_pd(w, ax + m), kRound);
