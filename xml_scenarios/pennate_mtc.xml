@@ -16,7 +16,7 @@
   <Param name="layers" value="0" unit="1" doc="fiber layers stacked across the pennation plane (0: the fewest that hold the fibers, so the muscle's depth follows from the count and the angle: 20 x 20 at 10 deg, 8 x 50 at 20, 5 x 80 at 30, 4 x 100 at 40; not given by the paper)"/>
   <Param name="aponeurosis_layers" value="2" unit="1" doc="aponeurosis thickness in lattice columns"/>
   <Param name="finger_length" value="2" unit="1" doc="tendon elements of each finger-like insertion"/>
-  <Param name="numbering" value="morton" doc="element order: morton (the figures of the docs) or structured (most springs in BondSpring's stencil spans: a step about 1.6x faster at the paper's resolution; the same model, the forces summed in another order)"/>
+  <Param name="numbering" value="morton" doc="element order: morton (the figures of the docs) or structured (most springs in BondSpring's stencil spans: a step about 1.7x faster at the paper's resolution; the same model, the forces summed in another order)"/>
   <Param name="title" value="Pennate MTC, ${angle} deg" doc="plot title"/>
   <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>
   <Param name="alpha_max" value="1" unit="1" doc="activation level"/>

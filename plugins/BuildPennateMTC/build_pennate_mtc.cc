@@ -185,7 +185,7 @@ myodem::PluginDescriptor descriptor() {
                            "element order: morton (a Morton curve of the cells) or structured (each layer's "
                            "chains one after the other, each bottom to top, then the tendon lattices row by "
                            "row, then the epimysium: most springs join e to e + a constant, which BondSpring "
-                           "runs as stencil spans, a step about 1.6x faster at the paper's resolution)"),
+                           "runs as stencil spans, a step about 1.7x faster at the paper's resolution)"),
       myodem::real_param("muscle_density", "1060", "kg/m^3", "density of material 'muscle' (fiber elements)"),
       myodem::real_param("tendon_density", "1120", "kg/m^3", "density of material 'tendon' (tendons, fingers)"),
       myodem::real_param("epimysium_density", "1120", "kg/m^3", "density of material 'epimysium'"),
