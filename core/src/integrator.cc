@@ -25,8 +25,10 @@ void clear_forces(State& s, int threads) {
   double* __restrict fy = s.fy.data();
   double* __restrict fz = s.fz.data();
   if (threads > 1) {  // the caller decides (Context::threads_for)
-#pragma omp parallel for num_threads(threads) schedule(static)
-    for (long long i = 0; i < n; ++i) fx[i] = fy[i] = fz[i] = 0.0;
+    // thread t: elements [t n / T, (t + 1) n / T), as the integrator splits them
+#pragma omp parallel for num_threads(threads) schedule(static, 1)
+    for (int t = 0; t < threads; ++t)
+      for (long long i = t * n / threads; i < (t + 1) * n / threads; ++i) fx[i] = fy[i] = fz[i] = 0.0;
     return;
   }
   std::fill(s.fx.begin(), s.fx.end(), 0.0);
@@ -34,28 +36,25 @@ void clear_forces(State& s, int threads) {
   std::fill(s.fz.begin(), s.fz.end(), 0.0);
 }
 
-void integrate_symplectic_euler(State& s, double dt, double damping, int threads) {
-  const std::size_t n = s.size();
-  const double keep = (1.0 - 0.5 * damping * dt) / (1.0 + 0.5 * damping * dt);
-  const double gain = dt / (1.0 + 0.5 * damping * dt);
-  double* __restrict px = s.px.data();
-  double* __restrict py = s.py.data();
-  double* __restrict pz = s.pz.data();
-  double* __restrict vx = s.vx.data();
-  double* __restrict vy = s.vy.data();
-  double* __restrict vz = s.vz.data();
-  const double* __restrict fx = s.fx.data();
-  const double* __restrict fy = s.fy.data();
-  const double* __restrict fz = s.fz.data();
-  const double* __restrict inv_mass = s.inv_mass.data();
-  const std::uint8_t* __restrict prescribed = s.prescribed.data();
-  const long long count = static_cast<long long>(n);
-  // a prescribed element keeps the velocity its constraint set: a select,
-  // not a branch, and not a serial save and restore around the loop (with
-  // threads, a serial pass over prescribed elements scattered through the
-  // arrays, e.g. a Morton-numbered layer, moves their cache lines from core
-  // to core every step: bench/README.md, "Threads inside a run")
-  auto advance = [=](long long i) __attribute__((always_inline)) {
+namespace {
+// Symplectic Euler over elements [begin, end). Its own function with
+// __restrict parameters so that GCC vectorises it: written as a lambda
+// capturing the pointers (until 2026-12-23) the loop stayed scalar, 2.7 ns
+// an element at any model size (bench/README.md, "Threads inside a run").
+// A prescribed element keeps the velocity its constraint set: a select,
+// not a branch, and not a serial save and restore around the loop (with
+// threads, a serial pass over prescribed elements scattered through the
+// arrays, e.g. a Morton-numbered layer, moves their cache lines from core
+// to core every step).
+// AVX-512 / AVX2 clones chosen at load time (the kernels' -ffp-contract=off
+// keeps the operations of the baseline clone: the same bits)
+__attribute__((target_clones("avx512f", "avx2", "default"))) void advance_range(
+    long long begin, long long end, double keep, double gain, double dt,
+                   double* __restrict px, double* __restrict py, double* __restrict pz,
+                   double* __restrict vx, double* __restrict vy, double* __restrict vz,
+                   const double* __restrict fx, const double* __restrict fy, const double* __restrict fz,
+                   const double* __restrict inv_mass, const std::uint8_t* __restrict prescribed) {
+  for (long long i = begin; i < end; ++i) {
     const double a = gain * inv_mass[i];
     const std::uint64_t fixed = all_ones_if(prescribed[i]);
     const double wx = select_bits(fixed, vx[i], keep * vx[i] + a * fx[i]);
@@ -67,14 +66,26 @@ void integrate_symplectic_euler(State& s, double dt, double damping, int threads
     px[i] += dt * wx;
     py[i] += dt * wy;
     pz[i] += dt * wz;
+  }
+}
+}  // namespace
+
+void integrate_symplectic_euler(State& s, double dt, double damping, int threads) {
+  const long long n = static_cast<long long>(s.size());
+  const double keep = (1.0 - 0.5 * damping * dt) / (1.0 + 0.5 * damping * dt);
+  const double gain = dt / (1.0 + 0.5 * damping * dt);
+  auto range = [&](long long begin, long long end) {
+    advance_range(begin, end, keep, gain, dt, s.px.data(), s.py.data(), s.pz.data(), s.vx.data(), s.vy.data(),
+                  s.vz.data(), s.fx.data(), s.fy.data(), s.fz.data(), s.inv_mass.data(), s.prescribed.data());
   };
   // the serial loop stays outside OpenMP: even a team of one costs about a
   // microsecond a step, ten times a small model's whole step
   if (threads > 1) {  // the caller decides (Context::threads_for)
-#pragma omp parallel for simd num_threads(threads) schedule(static)
-    for (long long i = 0; i < count; ++i) advance(i);
+    // thread t: elements [t n / T, (t + 1) n / T), as clear_forces splits them
+#pragma omp parallel for num_threads(threads) schedule(static, 1)
+    for (int t = 0; t < threads; ++t) range(t * n / threads, (t + 1) * n / threads);
   } else {
-    for (long long i = 0; i < count; ++i) advance(i);
+    range(0, n);
   }
 }
 

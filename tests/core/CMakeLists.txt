@@ -20,3 +20,6 @@ myodem_add_test(test_determinism SOURCES test_determinism.cc LABELS core)
 
 myodem_add_test(test_sweep SOURCES test_sweep.cc LABELS core)
 target_link_libraries(test_sweep PRIVATE nlohmann_json::nlohmann_json)
+
+myodem_add_test(test_integrator SOURCES test_integrator.cc LABELS core)
+target_include_directories(test_integrator PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
