@@ -37,23 +37,25 @@ void clear_forces(State& s, int threads) {
 }
 
 namespace {
-// Symplectic Euler over elements [begin, end). Its own function with
-// __restrict parameters so that GCC vectorises it: written as a lambda
-// capturing the pointers (until 2026-12-23) the loop stayed scalar, 2.7 ns
-// an element at any model size (bench/README.md, "Threads inside a run").
-// A prescribed element keeps the velocity its constraint set: a select,
-// not a branch, and not a serial save and restore around the loop (with
-// threads, a serial pass over prescribed elements scattered through the
-// arrays, e.g. a Morton-numbered layer, moves their cache lines from core
-// to core every step).
-// AVX-512 / AVX2 clones chosen at load time (the kernels' -ffp-contract=off
-// keeps the operations of the baseline clone: the same bits)
-__attribute__((target_clones("avx512f", "avx2", "default"))) void advance_range(
-    long long begin, long long end, double keep, double gain, double dt,
-                   double* __restrict px, double* __restrict py, double* __restrict pz,
-                   double* __restrict vx, double* __restrict vy, double* __restrict vz,
-                   const double* __restrict fx, const double* __restrict fy, const double* __restrict fz,
-                   const double* __restrict inv_mass, const std::uint8_t* __restrict prescribed) {
+// Symplectic Euler over elements [begin, end), with __restrict parameters
+// so that GCC vectorises it: written as a lambda capturing the pointers
+// (until 2026-12-23) the loop stayed scalar, 2.7 ns an element at any model
+// size (bench/README.md, "Threads inside a run"). Inlined into a baseline
+// and an AVX2 function (chosen at run time); -ffp-contract=off (the kernel
+// flags) keeps the same operations in both, so the same bits
+// (tests/core/test_integrator.cc runs both). A prescribed element keeps the
+// velocity its constraint set: a select, not a branch, and not a serial
+// save and restore around the loop (with threads, a serial pass over
+// prescribed elements scattered through the arrays, e.g. a Morton-numbered
+// layer, moves their cache lines from core to core every step).
+#define MYODEM_ADVANCE_PARAMS                                                                                     \
+  long long begin, long long end, double keep, double gain, double dt, double *__restrict px,                      \
+      double *__restrict py, double *__restrict pz, double *__restrict vx, double *__restrict vy,                  \
+      double *__restrict vz, const double *__restrict fx, const double *__restrict fy,                             \
+      const double *__restrict fz, const double *__restrict inv_mass, const std::uint8_t *__restrict prescribed
+#define MYODEM_ADVANCE_ARGS begin, end, keep, gain, dt, px, py, pz, vx, vy, vz, fx, fy, fz, inv_mass, prescribed
+
+[[gnu::always_inline]] inline void advance_body(MYODEM_ADVANCE_PARAMS) {
   for (long long i = begin; i < end; ++i) {
     const double a = gain * inv_mass[i];
     const std::uint64_t fixed = all_ones_if(prescribed[i]);
@@ -68,7 +70,31 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void advance_range(
     pz[i] += dt * wz;
   }
 }
+
+void advance_baseline(MYODEM_ADVANCE_PARAMS) { advance_body(MYODEM_ADVANCE_ARGS); }
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#define MYODEM_INTEGRATOR_AVX2 1
+__attribute__((target("avx2"))) void advance_avx2(MYODEM_ADVANCE_PARAMS) { advance_body(MYODEM_ADVANCE_ARGS); }
+#endif
+
+bool baseline_only = false;  // integrator_baseline_only()
+
+void advance_range(MYODEM_ADVANCE_PARAMS) {
+#ifdef MYODEM_INTEGRATOR_AVX2
+  static const bool avx2 = __builtin_cpu_supports("avx2");
+  if (avx2 && !baseline_only) {
+    advance_avx2(MYODEM_ADVANCE_ARGS);
+    return;
+  }
+#endif
+  advance_baseline(MYODEM_ADVANCE_ARGS);
+}
+#undef MYODEM_ADVANCE_PARAMS
+#undef MYODEM_ADVANCE_ARGS
 }  // namespace
+
+void integrator_baseline_only(bool yes) { baseline_only = yes; }
 
 void integrate_symplectic_euler(State& s, double dt, double damping, int threads) {
   const long long n = static_cast<long long>(s.size());

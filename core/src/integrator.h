@@ -18,6 +18,10 @@ namespace myodem {
 // result is the same bits whatever the number of threads.
 void integrate_symplectic_euler(State& state, double dt, double damping, int threads = 1);
 
+// For the tests: true runs the baseline x86-64 loop even where the CPU has
+// AVX2 (the two give the same bits; tests/core/test_integrator.cc).
+void integrator_baseline_only(bool yes);
+
 // Sets every force to zero (threads as above).
 void clear_forces(State& state, int threads = 1);
 

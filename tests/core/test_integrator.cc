@@ -1,8 +1,9 @@
 // The host's integrator and force clear (core/src/integrator.h) against the
 // plain loop of their documented formula, bit for bit: the vectorised
-// clones (AVX-512, AVX2, baseline, chosen at load time) and their threaded
-// split must all give the same bits as this scalar loop, for any element
-// count (a remainder after the vectors) and any thread count.
+// loops (AVX2 where the CPU has it, and the baseline x86-64 one, forced
+// with integrator_baseline_only) and their threaded split must all give the
+// same bits as this scalar loop, for any element count (a remainder after
+// the vectors) and any thread count.
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -45,10 +46,13 @@ void reference(State& s, double dt, double damping) {
 }
 
 TEST(Integrator, TheSameBitsAsThePlainLoopForAnyCountAndThreads) {
+  for (bool baseline : {false, true})
   for (std::size_t n : {1, 3, 8, 15, 1037}) {
     for (int threads : {1, 2, 3}) {
       SCOPED_TRACE(n);
       SCOPED_TRACE(threads);
+      SCOPED_TRACE(baseline);
+      integrator_baseline_only(baseline);
       State a = random_state(n), b = random_state(n);
       for (int step = 0; step < 3; ++step) {
         integrate_symplectic_euler(a, 1e-3, 200.0, threads);
@@ -67,6 +71,7 @@ TEST(Integrator, TheSameBitsAsThePlainLoopForAnyCountAndThreads) {
       EXPECT_EQ(a.fz, std::vector<double>(n, 0.0));
     }
   }
+  integrator_baseline_only(false);
 }
 
 }  // namespace

@@ -331,7 +331,8 @@ TEST_F(PennateMTC, DefaultModelHas400FibersAtTwentyDegrees) {
 }
 
 // The structured numbering: the Morton-numbered model's elements (the same
-// coordinates, roles, fibers) and bonds (each family's pairs) in another
+// coordinates, roles, sides, fingers, fibers element by element, grips) and
+// bonds (each family's pairs) in another
 // order, each fiber's elements consecutive bottom to top, and, at 100 fibers
 // (r = 0.5 mm), most springs of each family but the MTJ in BondSpring's
 // stencil spans (measured at 10 / 20 / 40 degrees: fiber, ECM and ECM-axial
@@ -358,6 +359,20 @@ TEST(PennateLayout, StructuredNumberingIsTheSameModelInStencilOrder) {
       to_m[e] = it->second;
       EXPECT_EQ(s.role[e], m.role[to_m[e]]);
       EXPECT_EQ(s.fiber[e], m.fiber[to_m[e]]);
+      EXPECT_EQ(s.side[e], m.side[to_m[e]]);
+      EXPECT_EQ(s.finger[e], m.finger[to_m[e]]);
+    }
+    // the fibers element by element, and the grips (the held end rows)
+    ASSERT_EQ(s.fibers.size(), m.fibers.size());
+    for (std::size_t f = 0; f < s.fibers.size(); ++f) {
+      ASSERT_EQ(s.fibers[f].size(), m.fibers[f].size());
+      for (std::size_t k = 0; k < s.fibers[f].size(); ++k) EXPECT_EQ(to_m[s.fibers[f][k]], m.fibers[f][k]);
+    }
+    for (auto grips : {&pennate::Layout::grip_bottom, &pennate::Layout::grip_top}) {
+      std::vector<std::uint32_t> mapped;
+      for (std::uint32_t e : s.*grips) mapped.push_back(to_m[e]);
+      std::sort(mapped.begin(), mapped.end());
+      EXPECT_EQ(mapped, m.*grips);
     }
     for (int f = 0; f < pennate::kFamilyCount; ++f) {
       SCOPED_TRACE(pennate::kFamilyNames[f]);

@@ -133,8 +133,9 @@ TEST(Architectures, PennateForceFallsFrom20To40Degrees) {
 
 // The structured numbering (numbering="structured") builds the same model
 // in another element order: the same maximal isometric force as the Morton
-// numbering up to rounding (the coarse 20-degree model; the two differ by
-// about 1e-9 relative at the paper's resolution, relaxed, bench/README.md)
+// numbering up to rounding (the coarse 20-degree model: 2e-10 relative;
+// at the paper's resolution, relaxed in 2 levels, 2e-8 at 20 degrees but
+// 1.1% at 30, another equilibrium: bench/README.md)
 TEST(Architectures, PennateStructuredNumberingGivesTheSameForce) {
   std::map<std::string, std::string> overrides = {{"fibers", "24"},          {"element_radius", "1e-3"},
                                                   {"aponeurosis_layers", "1"}, {"finger_length", "1"},
@@ -144,6 +145,9 @@ TEST(Architectures, PennateStructuredNumberingGivesTheSameForce) {
   overrides["numbering"] = "structured";
   const double structured = max_isometric("pennate_mtc.xml", overrides, 24, 0.754, structured_dir);
   EXPECT_NEAR(structured, morton, 1e-6 * morton);
+  // but not the same bits (measured 5.4323385447 against 5.4323385435 N):
+  // the springs are summed in another order, so the option reached the builder
+  EXPECT_NE(structured, morton);
 }
 
 }  // namespace
