@@ -17,6 +17,14 @@ inline double select_bits(std::uint64_t mask, double when_set, double otherwise)
   return std::bit_cast<double>((std::bit_cast<std::uint64_t>(when_set) & mask) |
                                (std::bit_cast<std::uint64_t>(otherwise) & ~mask));
 }
+// fn(begin, end) for thread t's elements [t n / T, (t + 1) n / T) on T
+// threads: the one split of the force clear and the integration, so that
+// each thread clears the force lines its core read in the last integration
+template <class Fn>
+void for_each_thread_range(int threads, long long n, const Fn& fn) {
+#pragma omp parallel for num_threads(threads) schedule(static, 1)
+  for (int t = 0; t < threads; ++t) fn(t * n / threads, (t + 1) * n / threads);
+}
 }  // namespace
 
 void clear_forces(State& s, int threads) {
@@ -25,10 +33,9 @@ void clear_forces(State& s, int threads) {
   double* __restrict fy = s.fy.data();
   double* __restrict fz = s.fz.data();
   if (threads > 1) {  // the caller decides (Context::threads_for)
-    // thread t: elements [t n / T, (t + 1) n / T), as the integrator splits them
-#pragma omp parallel for num_threads(threads) schedule(static, 1)
-    for (int t = 0; t < threads; ++t)
-      for (long long i = t * n / threads; i < (t + 1) * n / threads; ++i) fx[i] = fy[i] = fz[i] = 0.0;
+    for_each_thread_range(threads, n, [&](long long begin, long long end) {
+      for (long long i = begin; i < end; ++i) fx[i] = fy[i] = fz[i] = 0.0;
+    });
     return;
   }
   std::fill(s.fx.begin(), s.fx.end(), 0.0);
@@ -107,9 +114,7 @@ void integrate_symplectic_euler(State& s, double dt, double damping, int threads
   // the serial loop stays outside OpenMP: even a team of one costs about a
   // microsecond a step, ten times a small model's whole step
   if (threads > 1) {  // the caller decides (Context::threads_for)
-    // thread t: elements [t n / T, (t + 1) n / T), as clear_forces splits them
-#pragma omp parallel for num_threads(threads) schedule(static, 1)
-    for (int t = 0; t < threads; ++t) range(t * n / threads, (t + 1) * n / threads);
+    for_each_thread_range(threads, n, range);
   } else {
     range(0, n);
   }

@@ -718,12 +718,7 @@ class PackedSprings {
       if (x.off != y.off) return x.off < y.off;
       return x.lo != y.lo ? x.lo < y.lo : x.bond < y.bond;
     });
-    struct Span {
-      Index start, count, off;
-      int sides;
-      std::size_t param;
-    };
-    std::vector<std::vector<Span>> spans(tasks_);
+    std::vector<std::vector<StencilPiece>> spans(tasks_);  // whole spans, cut into pieces below
     // a crossing bond is taken only if both of its one-sided copies are
     std::vector<std::uint8_t> copies(a.size(), 0);
     constexpr std::size_t kNoLane = static_cast<std::size_t>(-1);
@@ -734,7 +729,7 @@ class PackedSprings {
              c[e].lo > c[e - 1].lo && c[e].lo - c[e - 1].lo <= kStencilGap)
         ++e;
       if (e - s >= kStencilMinBonds) {
-        const Span span{c[s].lo, static_cast<Index>(c[e - 1].lo - c[s].lo + 1), c[s].off, c[s].sides,
+        const StencilPiece span{c[s].lo, static_cast<Index>(c[e - 1].lo - c[s].lo + 1), c[s].off, c[s].sides,
                         stencil_rest_.size()};
         stencil_rest_.resize(span.param + span.count, 1.0);
         stencil_stiffness_.resize(span.param + span.count, 0.0);
@@ -764,7 +759,7 @@ class PackedSprings {
     // pieces, block by block (within a block, in the spans' order)
     for (std::size_t t = 0; t < tasks_; ++t) {
       std::vector<StencilPiece> pieces;
-      for (const Span& sp : spans[t])
+      for (const StencilPiece& sp : spans[t])
         for (std::size_t lo = sp.start; lo < std::size_t{sp.start} + sp.count;) {
           const std::size_t end =
               std::min<std::size_t>(sp.start + sp.count, (lo / kStencilBlock + 1) * kStencilBlock);

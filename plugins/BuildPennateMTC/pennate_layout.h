@@ -527,16 +527,16 @@ inline Layout make_layout(const Config& c) {
   // structured one (Config::structured_numbering)
   const std::size_t n = out.size();
   {
-    const double xmin = *std::min_element(out.x.begin(), out.x.end());
-    const double ymin = *std::min_element(out.y.begin(), out.y.end());
-    const double zmin = *std::min_element(out.z.begin(), out.z.end());
-    std::vector<std::uint64_t> code(n);
-    for (std::size_t e = 0; e < n; ++e) {
+    std::vector<std::uint64_t> code = std::move(structured_key);
+    if (!c.structured_numbering) {
+      const double xmin = *std::min_element(out.x.begin(), out.x.end());
+      const double ymin = *std::min_element(out.y.begin(), out.y.end());
+      const double zmin = *std::min_element(out.z.begin(), out.z.end());
       auto cell = [&](double v, double v0) { return static_cast<std::uint64_t>(std::floor((v - v0) / s + 0.5)); };
-      code[e] = detail::spread3(cell(out.x[e], xmin)) | detail::spread3(cell(out.y[e], ymin)) << 1 |
-                detail::spread3(cell(out.z[e], zmin)) << 2;
+      for (std::size_t e = 0; e < n; ++e)
+        code[e] = detail::spread3(cell(out.x[e], xmin)) | detail::spread3(cell(out.y[e], ymin)) << 1 |
+                  detail::spread3(cell(out.z[e], zmin)) << 2;
     }
-    if (c.structured_numbering) code = structured_key;
     std::vector<std::uint32_t> order(n), rank(n);
     std::iota(order.begin(), order.end(), 0u);
     std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return code[a] < code[b]; });

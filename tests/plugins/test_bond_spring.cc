@@ -89,6 +89,13 @@ void expect_close(const Forces& f, const Forces& g) {
   }
 }
 
+// the same bits on every element
+void expect_same_bits(const Forces& f, const Forces& g) {
+  EXPECT_EQ(f.x, g.x);
+  EXPECT_EQ(f.y, g.y);
+  EXPECT_EQ(f.z, g.z);
+}
+
 TEST(BondSpringKernel, MatchesTheReferenceLoop) {
   const Jittered L = jittered_lattice();
   Forces f(L.size());
@@ -153,18 +160,14 @@ TEST(BondSpringKernel, PackedMatchesTheReferenceLoop) {
           for (std::size_t t = 0; t < packed.tasks(); ++t)
             packed.forces(t, L.px.data(), L.py.data(), L.pz.data(), one_pass.x.data(), one_pass.y.data(),
                           one_pass.z.data());
-          EXPECT_EQ(f.x, one_pass.x);
-          EXPECT_EQ(f.y, one_pass.y);
-          EXPECT_EQ(f.z, one_pass.z);
+          expect_same_bits(f, one_pass);
         }
         packed.allow_avx512(false);
         packed.accumulate(L.px.data(), L.py.data(), L.pz.data(), avx2.x.data(), avx2.y.data(), avx2.z.data());
         expect_close(f, g);
         for (const Forces* h : {&scalar, &again, &avx2}) {
           SCOPED_TRACE(h == &scalar ? "scalar" : h == &again ? "tasks in reverse" : "avx2");
-          EXPECT_EQ(f.x, h->x);
-          EXPECT_EQ(f.y, h->y);
-          EXPECT_EQ(f.z, h->z);
+          expect_same_bits(f, *h);
         }
       }
   }
@@ -206,9 +209,7 @@ TEST(BondSpringKernel, AFamilyOfConsecutiveElementsGivesTheReferenceForces) {
       EXPECT_EQ(f.x[i], 0.0) << i;
       EXPECT_EQ(f.y[i], 2.0) << i;
     }
-  EXPECT_EQ(f.x, scalar.x);
-  EXPECT_EQ(f.y, scalar.y);
-  EXPECT_EQ(f.z, scalar.z);
+  expect_same_bits(f, scalar);
   // shuffled elements are not a run: the gather loops
   PackedSprings few;
   few.build(L.size(), {7, 3}, {3, 900}, {1e-3, 1e-3}, {1.0, 1.0}, 1.0, 1);
@@ -276,9 +277,7 @@ TEST(BondSpringKernel, StencilSpansOnAnIrregularFamilyGiveTheReferenceForces) {
     }
     for (const Forces* h : {&scalar, &avx2}) {
       SCOPED_TRACE(h == &scalar ? "scalar" : "avx2");
-      EXPECT_EQ(f.x, h->x);
-      EXPECT_EQ(f.y, h->y);
-      EXPECT_EQ(f.z, h->z);
+      expect_same_bits(f, *h);
     }
     // each task alone: no element is written by two tasks (they run at once)
     std::vector<int> writer(fam.size(), -1);
@@ -320,9 +319,7 @@ TEST(BondSpringKernel, AFewBondsGiveTheReferenceForces) {
     std::size_t loaded = 0;
     for (std::size_t i = 0; i < few.size(); ++i) loaded += g.x[i] != 0.0 || g.y[i] != 0.0 || g.z[i] != 0.0;
     EXPECT_GT(loaded, nb / 2);  // the bonds do pull on their elements
-    EXPECT_EQ(f.x, scalar.x);
-    EXPECT_EQ(f.y, scalar.y);
-    EXPECT_EQ(f.z, scalar.z);
+    expect_same_bits(f, scalar);
   }
 }
 
