@@ -32,7 +32,9 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(Boost REQUIRED)
-find_package(OpenMP)
+# the host's worker threads (core/src/parallel.cc)
+set(THREADS_PREFER_PTHREAD_FLAG ON)
+find_package(Threads REQUIRED)
 
 # kernels: no errno from sqrt so the arithmetic can vectorise; no FMA
 # contraction (with -march=native or -mfma GCC would fuse a * b + c in some

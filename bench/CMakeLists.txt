@@ -40,8 +40,9 @@ target_link_libraries(myodem_bench_step PRIVATE myodem_bench_kernels)
 add_executable(layout_compare layout_compare.cc)
 target_link_libraries(layout_compare PRIVATE myodem_bench_kernels)
 
-# what a 2-thread OpenMP loop costs against a serial one (README.md, "Threads inside a run")
+# what a 2-thread loop costs against a serial one, through the host's pool
+# and through OpenMP (README.md, "Threads inside a run")
 find_package(OpenMP REQUIRED)
 add_executable(region_cost region_cost.cc)
-target_link_libraries(region_cost PRIVATE OpenMP::OpenMP_CXX)
+target_link_libraries(region_cost PRIVATE myodem_sdk OpenMP::OpenMP_CXX)
 target_compile_options(region_cost PRIVATE -O2)

@@ -36,9 +36,7 @@ target_compile_definitions(myodem_sdk PRIVATE
 target_link_libraries(myodem_sdk
   PRIVATE PkgConfig::ODE LibXml2::LibXml2 muparser::muparser CLI11::CLI11
           nlohmann_json::nlohmann_json Eigen3::Eigen ${CMAKE_DL_LIBS})
-if(OpenMP_CXX_FOUND)
-  target_link_libraries(myodem_sdk PRIVATE OpenMP::OpenMP_CXX)
-endif()
+target_link_libraries(myodem_sdk PRIVATE Threads::Threads)
 
 # a static-free view of the private headers for the tests
 add_library(myodem_host_headers INTERFACE)

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 
+#include "myodem/plugin.h"
+
 namespace myodem {
 
 namespace {
@@ -20,10 +22,11 @@ inline double select_bits(std::uint64_t mask, double when_set, double otherwise)
 // fn(begin, end) for thread t's elements [t n / T, (t + 1) n / T) on T
 // threads: the one split of the force clear and the integration, so that
 // each thread clears the force lines its core read in the last integration
+// (run_tasks: thread t runs task t, the same at every call)
 template <class Fn>
 void for_each_thread_range(int threads, long long n, const Fn& fn) {
-#pragma omp parallel for num_threads(threads) schedule(static, 1)
-  for (int t = 0; t < threads; ++t) fn(t * n / threads, (t + 1) * n / threads);
+  run_tasks(threads, static_cast<std::size_t>(threads),
+            [&](std::size_t t) { fn(static_cast<long long>(t) * n / threads, static_cast<long long>(t + 1) * n / threads); });
 }
 }  // namespace
 

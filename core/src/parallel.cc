@@ -1,33 +1,186 @@
-// Threads inside a run: the SDK's run_tasks, on OpenMP.
+// Threads inside a run: the SDK's run_tasks, on the host's own pool of
+// worker threads.
+//
+// Why not OpenMP (which the host used until 2026-12-24): on the Zen 5
+// virtual machines of bench/README.md a libgomp `parallel for` costs
+// 3.2-4.4 us to hand a loop to the second core and back (LLVM's libomp
+// 1.8-2.5 us), against 0.46 us for a round trip through one atomic flag
+// each way; a step of the default pennate MTC hands over a dozen loops
+// (every spring family, the active law, the contacts, the force clear, the
+// integration). The pool below is that flag: each worker waits on its own
+// cache line for the next loop, spinning for a while, then asleep in the
+// kernel (std::atomic::wait, a futex on Linux) so that an idle run costs
+// no CPU. bench/README.md, "Threads inside a run", has the measurements.
+#include <atomic>
+#include <chrono>
 #include <cstddef>
+#include <cstdint>
 #include <exception>
 #include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
 #include <vector>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
 
 #include "myodem/plugin.h"
 
 namespace myodem {
 
-void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task) {
-  if (threads <= 1 || tasks <= 1) {
-    run_tasks_in_order(tasks, task);
-    return;
+namespace {
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  _mm_pause();
+#endif
+}
+
+// How long a waiting thread spins before it sleeps: longer than the serial
+// phases between two loops of a step (the holds, sensors, contact updates:
+// tens of microseconds), short enough that a finished run or a long serial
+// phase (output, a contact rebuild) leaves the cores to others.
+constexpr std::chrono::microseconds kSpin{200};
+
+// Spins until `flag` differs from `seen`, then sleeps on it; returns the
+// new value. `sleeping` tells the other side to wake this thread (Dekker:
+// both sides use sequentially consistent operations, so either the waker
+// sees `sleeping` or this thread sees the new value before it sleeps).
+std::uint32_t wait_for_change(const std::atomic<std::uint32_t>& flag, std::uint32_t seen,
+                              std::atomic<bool>& sleeping) {
+  std::uint32_t now = flag.load(std::memory_order_acquire);
+  if (now != seen) return now;
+  const auto until = std::chrono::steady_clock::now() + kSpin;
+  for (unsigned i = 1;; ++i) {
+    cpu_relax();
+    now = flag.load(std::memory_order_acquire);
+    if (now != seen) return now;
+    if (i % 256 == 0 && std::chrono::steady_clock::now() >= until) break;
   }
-  // an exception must not leave an OpenMP region (it would end the
-  // program): each task's is kept, and the first in task order rethrown
-  // once all are done, as the serial loop would have thrown it
-  std::vector<std::exception_ptr> failure(tasks);
-  const long long count = static_cast<long long>(tasks);
-#pragma omp parallel for num_threads(threads) schedule(static, 1)
-  for (long long t = 0; t < count; ++t) {
-    try {
-      task(static_cast<std::size_t>(t));
-    } catch (...) {
-      failure[static_cast<std::size_t>(t)] = std::current_exception();
+  for (;;) {
+    sleeping.store(true, std::memory_order_seq_cst);
+    now = flag.load(std::memory_order_seq_cst);
+    if (now == seen) flag.wait(seen, std::memory_order_seq_cst);
+    sleeping.store(false, std::memory_order_relaxed);
+    now = flag.load(std::memory_order_acquire);
+    if (now != seen) return now;
+  }
+}
+
+// Sets `flag` and wakes its waiter if it went to sleep.
+void signal(std::atomic<std::uint32_t>& flag, std::uint32_t value, const std::atomic<bool>& sleeping) {
+  flag.store(value, std::memory_order_seq_cst);
+  if (sleeping.load(std::memory_order_seq_cst)) flag.notify_one();
+}
+
+class Pool {
+ public:
+  // Runs task(t), t < tasks, on `threads` threads, this one included: thread
+  // i runs tasks i, i + threads, i + 2 threads, ... (the same thread gets the
+  // same tasks at every call, and with them the same cache lines). False if
+  // the pool is busy (a call from inside a task, or from a second thread of
+  // the program): the caller then runs the tasks itself.
+  bool run(int threads, std::size_t tasks, TaskRef task) {
+    if (inside_task) return false;  // before the lock: this thread may hold it
+    std::unique_lock<std::mutex> lock(mutex_, std::try_to_lock);
+    if (!lock.owns_lock()) return false;
+    while (static_cast<int>(workers_.size()) < threads - 1)
+      workers_.push_back(std::make_unique<Worker>(static_cast<int>(workers_.size()) + 1));
+    failures_.assign(tasks, nullptr);
+    const Job job{task, tasks, threads, failures_.data()};
+    ++generation_;
+    for (int w = 0; w < threads - 1; ++w) {
+      Worker& worker = *workers_[w];
+      worker.job = job;  // on the line of `go`: the worker gets both at once
+      signal(worker.go, generation_, worker.sleeping);
+    }
+    inside_task = true;
+    run_share(job, 0);
+    inside_task = false;
+    for (int w = 0; w < threads - 1; ++w) {
+      Worker& worker = *workers_[w];
+      std::uint32_t seen = worker.done.load(std::memory_order_acquire);
+      while (seen != generation_) seen = wait_for_change(worker.done, seen, worker.caller_sleeping);
+    }
+    for (const auto& f : failures_)
+      if (f) std::rethrow_exception(f);
+    return true;
+  }
+
+ private:
+  struct Job {
+    TaskRef task;
+    std::size_t tasks;
+    int threads;
+    std::exception_ptr* failures;  // one per task
+  };
+
+  struct alignas(64) Worker {
+    explicit Worker(int index) : thread([this, index] { work(*this, index); }) {}
+    // the loop to run and its number (written by the caller), then the
+    // number of the last one this worker finished: two cache lines, one
+    // each way
+    alignas(64) std::atomic<std::uint32_t> go{0};
+    std::atomic<bool> sleeping{false};
+    Job job{};
+    alignas(64) std::atomic<std::uint32_t> done{0};
+    std::atomic<bool> caller_sleeping{false};  // the caller sleeps waiting for `done`
+    std::thread thread;  // never joined: the pool lives until the process ends
+  };
+
+  static void run_share(const Job& job, int index) {
+    for (std::size_t t = static_cast<std::size_t>(index); t < job.tasks; t += static_cast<std::size_t>(job.threads)) {
+      try {
+        job.task.call(job.task.context, t);
+      } catch (...) {
+        job.failures[t] = std::current_exception();
+      }
     }
   }
-  for (const auto& f : failure)
-    if (f) std::rethrow_exception(f);
+
+  static void work(Worker& self, int index) {
+    inside_task = true;  // a run_tasks inside a task runs in order
+    std::uint32_t seen = 0;
+    for (;;) {
+      seen = wait_for_change(self.go, seen, self.sleeping);
+      run_share(self.job, index);
+      signal(self.done, seen, self.caller_sleeping);
+    }
+  }
+
+  static thread_local bool inside_task;
+
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<Worker>> workers_;
+  std::vector<std::exception_ptr> failures_;
+  std::uint32_t generation_ = 0;
+};
+
+thread_local bool Pool::inside_task = false;
+
+Pool& pool() {
+  static Pool* const instance = new Pool;  // not destroyed: its threads end with the process
+  return *instance;
+}
+
+}  // namespace
+
+void run_task_ref(int threads, std::size_t tasks, TaskRef task) {
+  if (threads <= 1 || tasks <= 1) {
+    run_tasks_in_order(tasks, [task](std::size_t t) { task.call(task.context, t); });
+    return;
+  }
+  if (static_cast<std::size_t>(threads) > tasks) threads = static_cast<int>(tasks);
+  if (!pool().run(threads, tasks, task))
+    run_tasks_in_order(tasks, [task](std::size_t t) { task.call(task.context, t); });
+}
+
+void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task) {
+  run_task_ref(threads, tasks,
+               TaskRef{[](void* f, std::size_t t) { (*static_cast<const std::function<void(std::size_t)>*>(f))(t); },
+                       const_cast<void*>(static_cast<const void*>(&task))});
 }
 
 }  // namespace myodem

@@ -55,13 +55,34 @@ struct SpringBonds {
 
   std::size_t size() const { return first.size(); }
 
+  // threads for energy() (ForceSensor's elastic energy, sampled every N
+  // steps: a serial pass over a big family took more than the rest of the
+  // sampled step's serial phases together)
+  int threads = 1;
+
+  // The sum of 1/2 k (l - l0)^2, in chunks of kEnergyChunk bonds summed in
+  // chunk order: the same bits on any number of threads (a family of at
+  // most one chunk sums bond by bond, as it did before the chunks).
+  static constexpr std::size_t kEnergyChunk = 16384;
   double energy() const {
+    const std::size_t chunks = (size() + kEnergyChunk - 1) / kEnergyChunk;
+    if (chunks <= 1) return energy_of(0, size());
+    std::vector<double> part(chunks);
+    myodem::run_tasks(threads, chunks, [&](std::size_t c) {
+      part[c] = energy_of(c * kEnergyChunk, std::min(size(), (c + 1) * kEnergyChunk));
+    });
+    double total = 0.0;
+    for (double e : part) total += e;
+    return total;
+  }
+
+  double energy_of(std::size_t begin, std::size_t end) const {
     const myodem::State& s = model->state();
     const double* px = s.px.data();
     const double* py = s.py.data();
     const double* pz = s.pz.data();
     double total = 0.0;
-    for (std::size_t b = 0; b < size(); ++b) {
+    for (std::size_t b = begin; b < end; ++b) {
       const Index i = first[b], j = second[b];
       const double dx = px[j] - px[i], dy = py[j] - py[i], dz = pz[j] - pz[i];
       const double elongation =
@@ -145,6 +166,7 @@ class BondSpring final : public myodem::Plugin {
     }
     // a small family (the MTJ's few thousand springs) stays on one thread
     threads_ = ctx.threads_for(bonds_->size());
+    bonds_->threads = threads_;
     if (bonds_->damping.empty()) {
       bonds_->packed.build(model.element_count(), bonds_->first, bonds_->second, bonds_->rest_length,
                            bonds_->stiffness, bonds_->compression_ratio, threads_);

@@ -23,3 +23,5 @@ target_link_libraries(test_sweep PRIVATE nlohmann_json::nlohmann_json)
 
 myodem_add_test(test_integrator SOURCES test_integrator.cc LABELS core)
 target_include_directories(test_integrator PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+
+myodem_add_test(test_parallel SOURCES test_parallel.cc LABELS core)

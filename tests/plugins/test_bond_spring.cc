@@ -369,6 +369,36 @@ TEST(BondSpringThreads, TwoThreadsMatchOneAndAreDeterministic) {
   }
 }
 
+// A family of several energy chunks (41,704 springs, BondSpring sums its
+// energy in chunks of 16,384 on the run's threads): the published energy is
+// the sum of 1/2 k (l - l0)^2 over every bond, k = E pi r^2 / l0, on 1 and 2
+// threads (a chunk left out fails it: the last one, the smallest, has a
+// fifth of the springs).
+TEST(BondSpringThreads, ElasticEnergyOfABigFamilyIsTheSumOverItsBonds) {
+  test::TempDir dir{"threads_energy"};
+  const std::map<std::string, std::string> small = {{"nx", "16"}, {"ny", "16"}, {"nz", "20"}, {"steps", "200"}};
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    auto run = test::run_experiment(test::scenario("bench_lattice.xml"), small, dir / std::to_string(threads), threads);
+    ASSERT_EQ(run.record().status, "completed") << run.record().message;
+    Model& model = run.model();
+    const BondFamily& family = model.find_bond_family("lattice");
+    ASSERT_GT(family.size(), 2 * 16384u);
+    const State& s = model.state();
+    long double expected = 0.0L;
+    for (std::size_t b = 0; b < family.size(); ++b) {
+      const Index i = family.first[b], j = family.second[b];
+      const double l0 = family.rest_length[b], r = 0.5 * (s.radius[i] + s.radius[j]);
+      const double k = 1e6 * M_PI * r * r / l0;  // bench_lattice.xml: young_modulus 1e6, radius_ratio 1
+      const double l = std::hypot(s.px[j] - s.px[i], s.py[j] - s.py[i], s.pz[j] - s.pz[i]);
+      expected += 0.5L * k * (l - l0) * (l - l0);
+    }
+    ASSERT_GT(expected, 0.0L);
+    EXPECT_NEAR(model.quantity("lattice.elastic_energy").value(), static_cast<double>(expected),
+                1e-9 * static_cast<double>(expected));
+  }
+}
+
 // The plugin's own equations (README "Equations") on one bond between two
 // spheres, with every parameter away from its default: the section from
 // radius_ratio, the compressive branch, the axial dashpot from

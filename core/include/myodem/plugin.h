@@ -25,6 +25,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "myodem/error.h"
@@ -116,18 +117,25 @@ struct Context {
 };
 
 // Runs task(0) .. task(tasks - 1), each once, on up to `threads` threads
-// (OpenMP in the host), and returns when all are done. Tasks must not write
-// to the same memory. With threads <= 1 they run in order on this thread.
-// A task may throw: the other tasks still run to their end (on one thread
-// as on several), and the exception of the first task (in task order) that
-// threw is rethrown.
+// (the host's worker threads, core/src/parallel.cc: thread i runs tasks i,
+// i + threads, ..., the same at every call), and returns when all are done.
+// Tasks must not write to the same memory. With threads <= 1 they run in
+// order on this thread, as they do when called from inside a task. A task
+// may throw: the other tasks still run to their end (on one thread as on
+// several), and the exception of the first task (in task order) that threw
+// is rethrown.
 void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task);
 
-// The same for any callable: with threads <= 1 or one task it calls `task`
-// directly, in order (no std::function call: a small model's whole step is
-// below a microsecond, bench/README.md "Small models"); otherwise it hands
-// it to the function above (`fn` is a const lvalue, so overload resolution
-// picks the non-template one).
+// A task as run_tasks hands it to the other threads: a function and its
+// object, no std::function (whose own object would be one more cache line
+// for the other core to fetch at every loop: a hand-over costs a few
+// hundred nanoseconds a line on the machines of bench/README.md).
+struct TaskRef {
+  void (*call)(void* context, std::size_t task);
+  void* context;
+};
+void run_task_ref(int threads, std::size_t tasks, TaskRef task);
+
 // task(0) .. task(tasks - 1) in order on this thread; a task that throws
 // does not stop the others, and the first exception is rethrown at the end
 // (as with threads)
@@ -144,14 +152,21 @@ void run_tasks_in_order(std::size_t tasks, Task&& task) {
   if (first) std::rethrow_exception(first);
 }
 
+// The same for any callable: with threads <= 1 or one task it calls `task`
+// directly, in order (no indirect call: a small model's whole step is
+// below a microsecond, bench/README.md "Small models"); otherwise it hands
+// the threads a TaskRef to it (`fn` a const lvalue std::function picks the
+// non-template overload above).
 template <class Task>
 void run_tasks(int threads, std::size_t tasks, Task&& task) {
   if (threads <= 1 || tasks <= 1) {
     run_tasks_in_order(tasks, task);
     return;
   }
-  const std::function<void(std::size_t)> fn = std::ref(task);
-  run_tasks(threads, tasks, fn);
+  using Callable = std::remove_reference_t<Task>;
+  run_task_ref(threads, tasks,
+               TaskRef{[](void* f, std::size_t t) { (*static_cast<Callable*>(f))(t); },
+                       const_cast<void*>(static_cast<const void*>(std::addressof(task)))});
 }
 
 // The tangent stiffness matrix K = -df/dx (N/m) of the current

@@ -1,0 +1,121 @@
+// The host's worker threads (core/src/parallel.cc) through the SDK's
+// run_tasks: every task runs once, on the thread the schedule gives it
+// (thread i runs tasks i, i + T, ...), for any thread and task count; a
+// task that throws leaves the others to run and the first exception in
+// task order comes back; a run_tasks from inside a task runs in order (no
+// deadlock); two program threads calling at once both finish (one runs its
+// tasks itself); and the workers still answer after sleeping.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstddef>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "myodem/plugin.h"
+
+namespace myodem {
+namespace {
+
+TEST(Parallel, EveryTaskRunsOnceOnItsThreadForAnyCounts) {
+  for (int threads : {2, 3, 8}) {
+    for (std::size_t tasks : {2, 3, 7, 64, 1000}) {
+      SCOPED_TRACE(threads);
+      SCOPED_TRACE(tasks);
+      std::vector<std::atomic<int>> runs(tasks);
+      std::vector<std::thread::id> who(tasks);
+      run_tasks(threads, tasks, [&](std::size_t t) {
+        runs[t].fetch_add(1);
+        who[t] = std::this_thread::get_id();
+      });
+      const std::size_t used = std::min<std::size_t>(threads, tasks);
+      for (std::size_t t = 0; t < tasks; ++t) {
+        EXPECT_EQ(runs[t].load(), 1) << "task " << t;
+        // the same thread for tasks t and t + T; the caller takes tasks 0, T, ...
+        if (t >= used) EXPECT_EQ(who[t], who[t - used]) << "task " << t;
+      }
+      EXPECT_EQ(who[0], std::this_thread::get_id());
+      // distinct threads for the first T tasks
+      for (std::size_t a = 0; a < used; ++a)
+        for (std::size_t b = a + 1; b < used; ++b) EXPECT_NE(who[a], who[b]) << a << " " << b;
+    }
+  }
+}
+
+TEST(Parallel, ManyCallsInARowAndAfterTheWorkersSlept) {
+  std::vector<long> sum(2, 0);
+  for (int call = 0; call < 20000; ++call)
+    run_tasks(2, 2, [&](std::size_t t) { sum[t] += call; });
+  EXPECT_EQ(sum[0], 20000L * 19999 / 2);
+  EXPECT_EQ(sum[1], sum[0]);
+  for (int nap = 0; nap < 3; ++nap) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // past the workers' spin: they sleep
+    std::atomic<int> ran{0};
+    run_tasks(3, 6, [&](std::size_t) { ran.fetch_add(1); });
+    EXPECT_EQ(ran.load(), 6);
+  }
+}
+
+TEST(Parallel, TheFirstExceptionInTaskOrderComesBackAfterEveryTaskRan) {
+  std::vector<std::atomic<int>> runs(10);
+  try {
+    run_tasks(3, 10, [&](std::size_t t) {
+      runs[t].fetch_add(1);
+      if (t == 4 || t == 7 || t == 9) throw std::runtime_error("task " + std::to_string(t));
+    });
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "task 4");
+  }
+  for (auto& r : runs) EXPECT_EQ(r.load(), 1);
+  // the pool is still usable afterwards
+  std::atomic<int> ran{0};
+  run_tasks(2, 4, [&](std::size_t) { ran.fetch_add(1); });
+  EXPECT_EQ(ran.load(), 4);
+}
+
+TEST(Parallel, RunTasksInsideATaskRunsInOrder) {
+  std::mutex m;
+  std::map<std::size_t, std::vector<std::size_t>> inner;
+  run_tasks(2, 4, [&](std::size_t t) {
+    std::vector<std::size_t> order;
+    const auto me = std::this_thread::get_id();
+    run_tasks(2, 5, [&](std::size_t u) {
+      EXPECT_EQ(std::this_thread::get_id(), me);  // on the task's own thread
+      order.push_back(u);
+    });
+    std::lock_guard<std::mutex> lock(m);
+    inner[t] = order;
+  });
+  ASSERT_EQ(inner.size(), 4u);
+  for (const auto& [t, order] : inner) EXPECT_EQ(order, (std::vector<std::size_t>{0, 1, 2, 3, 4})) << t;
+}
+
+TEST(Parallel, TwoProgramThreadsCallingAtOnceBothFinish) {
+  std::atomic<long> total{0};
+  auto caller = [&] {
+    for (int call = 0; call < 2000; ++call) run_tasks(2, 4, [&](std::size_t t) { total.fetch_add(long(t) + 1); });
+  };
+  std::thread a(caller), b(caller);
+  a.join();
+  b.join();
+  EXPECT_EQ(total.load(), 2 * 2000L * (1 + 2 + 3 + 4));
+}
+
+// A std::function (the non-template overload, which plugins built before
+// TaskRef call) runs the same way.
+TEST(Parallel, AStdFunctionRunsTheSame) {
+  std::vector<int> out(9, 0);
+  const std::function<void(std::size_t)> fn = [&](std::size_t t) { out[t] = int(t) * 2; };
+  run_tasks(3, 9, fn);
+  for (std::size_t t = 0; t < out.size(); ++t) EXPECT_EQ(out[t], int(t) * 2);
+}
+
+}  // namespace
+}  // namespace myodem
