@@ -2,7 +2,7 @@
 // machine. For loops of 0 to 65,536 elements (a multiply-add each, about
 // 0.4 ns), the time of the loop on 2 threads, through the host's pool
 // (myodem::run_tasks, core/src/parallel.cc) and as an OpenMP parallel for
-// (libgomp, what the host used until 2026-12-24), against the serial loop,
+// (libgomp, what the host used until 2026-12-23), against the serial loop,
 // each the mean of 20,000 calls. Where a 2-thread column meets the serial
 // one is the least work worth a second thread (myodem run --parallel-grain;
 // bench/README.md, "Threads inside a run").

@@ -1,7 +1,7 @@
 // Threads inside a run: the SDK's run_tasks, on the host's own pool of
 // worker threads.
 //
-// Why not OpenMP (which the host used until 2026-12-24): on the Zen 5
+// Why not OpenMP (which the host used until 2026-12-23): on the Zen 5
 // virtual machines of bench/README.md a libgomp `parallel for` costs
 // 3.2-4.4 us to hand a loop to the second core and back (LLVM's libomp
 // 1.8-2.5 us), against 0.46 us for a round trip through one atomic flag
