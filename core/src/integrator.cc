@@ -114,8 +114,8 @@ void integrate_symplectic_euler(State& s, double dt, double damping, int threads
     advance_range(begin, end, keep, gain, dt, s.px.data(), s.py.data(), s.pz.data(), s.vx.data(), s.vy.data(),
                   s.vz.data(), s.fx.data(), s.fy.data(), s.fz.data(), s.inv_mass.data(), s.prescribed.data());
   };
-  // the serial loop stays outside OpenMP: even a team of one costs about a
-  // microsecond a step, ten times a small model's whole step
+  // the serial loop stays outside the worker pool: even a call on one
+  // thread through it costs more than a small model's whole step
   if (threads > 1) {  // the caller decides (Context::threads_for)
     for_each_thread_range(threads, n, range);
   } else {

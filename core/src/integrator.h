@@ -14,7 +14,7 @@ namespace myodem {
 // (the damping term is centred, so any c*dt is stable). Prescribed elements
 // (state.prescribed[i] != 0) are moved by x <- x + dt v with the velocity
 // their constraint set; their force and the damping are ignored.
-// With threads > 1 the element loop is shared among them (OpenMP); the
+// With threads > 1 the element loop is shared among them (the host's worker threads, run_tasks); the
 // result is the same bits whatever the number of threads.
 void integrate_symplectic_euler(State& state, double dt, double damping, int threads = 1);
 

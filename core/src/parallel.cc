@@ -57,7 +57,12 @@ std::uint32_t wait_for_change(const std::atomic<std::uint32_t>& flag, std::uint3
     cpu_relax();
     now = flag.load(std::memory_order_acquire);
     if (now != seen) return now;
-    if (i % 256 == 0 && std::chrono::steady_clock::now() >= until) break;
+    if (i % 256 == 0) {
+      if (std::chrono::steady_clock::now() >= until) break;
+      // the thread this one waits for may need this very core (another
+      // program on the other one): let it run
+      if (i % 1024 == 0) std::this_thread::yield();
+    }
   }
   for (;;) {
     sleeping.store(true, std::memory_order_seq_cst);
@@ -86,15 +91,19 @@ class Pool {
     if (inside_task) return false;  // before the lock: this thread may hold it
     std::unique_lock<std::mutex> lock(mutex_, std::try_to_lock);
     if (!lock.owns_lock()) return false;
+    // (reserved first: a Worker whose thread has started must not be
+    // destroyed by a throwing push_back)
+    workers_.reserve(static_cast<std::size_t>(threads - 1));
     while (static_cast<int>(workers_.size()) < threads - 1)
       workers_.push_back(std::make_unique<Worker>(static_cast<int>(workers_.size()) + 1));
     failures_.assign(tasks, nullptr);
     const Job job{task, tasks, threads, failures_.data()};
-    ++generation_;
     for (int w = 0; w < threads - 1; ++w) {
       Worker& worker = *workers_[w];
       worker.job = job;  // on the line of `go`: the worker gets both at once
-      signal(worker.go, generation_, worker.sleeping);
+      // each worker counts its own loops: one it sat out (a call with fewer
+      // threads) can never make its count come round to the same value
+      signal(worker.go, ++worker.calls, worker.sleeping);
     }
     inside_task = true;
     run_share(job, 0);
@@ -102,7 +111,7 @@ class Pool {
     for (int w = 0; w < threads - 1; ++w) {
       Worker& worker = *workers_[w];
       std::uint32_t seen = worker.done.load(std::memory_order_acquire);
-      while (seen != generation_) seen = wait_for_change(worker.done, seen, worker.caller_sleeping);
+      while (seen != worker.calls) seen = wait_for_change(worker.done, seen, worker.caller_sleeping);
     }
     for (const auto& f : failures_)
       if (f) std::rethrow_exception(f);
@@ -125,6 +134,7 @@ class Pool {
     alignas(64) std::atomic<std::uint32_t> go{0};
     std::atomic<bool> sleeping{false};
     Job job{};
+    std::uint32_t calls = 0;  // loops given to this worker (the caller's count)
     alignas(64) std::atomic<std::uint32_t> done{0};
     std::atomic<bool> caller_sleeping{false};  // the caller sleeps waiting for `done`
     std::thread thread;  // never joined: the pool lives until the process ends
@@ -155,11 +165,13 @@ class Pool {
   std::mutex mutex_;
   std::vector<std::unique_ptr<Worker>> workers_;
   std::vector<std::exception_ptr> failures_;
-  std::uint32_t generation_ = 0;
 };
 
 thread_local bool Pool::inside_task = false;
 
+// Not fork-safe: a child of fork() without exec has none of the workers,
+// and its first run_tasks on 2+ threads would wait for them for ever (the
+// host starts its child runs with posix_spawn, core/src/sweep.cc).
 Pool& pool() {
   static Pool* const instance = new Pool;  // not destroyed: its threads end with the process
   return *instance;

@@ -65,15 +65,8 @@ struct SpringBonds {
   // most one chunk sums bond by bond, as it did before the chunks).
   static constexpr std::size_t kEnergyChunk = 16384;
   double energy() const {
-    const std::size_t chunks = (size() + kEnergyChunk - 1) / kEnergyChunk;
-    if (chunks <= 1) return energy_of(0, size());
-    std::vector<double> part(chunks);
-    myodem::run_tasks(threads, chunks, [&](std::size_t c) {
-      part[c] = energy_of(c * kEnergyChunk, std::min(size(), (c + 1) * kEnergyChunk));
-    });
-    double total = 0.0;
-    for (double e : part) total += e;
-    return total;
+    return myodem::sum_in_chunks(size(), kEnergyChunk, threads,
+                                 [this](std::size_t begin, std::size_t end) { return energy_of(begin, end); });
   }
 
   double energy_of(std::size_t begin, std::size_t end) const {

@@ -5,12 +5,31 @@
 // tension/compression stiffness, written as a select.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <vector>
 
 #include "myodem/model.h"
+#include "myodem/plugin.h"
 
 namespace myodem {
+
+// The sum of part(begin, end) over the chunks [c chunk, (c + 1) chunk) of
+// [0, n), the chunks computed on up to `threads` threads and their sums
+// added in chunk order: the same bits on any number of threads (BondSpring's
+// elastic energy). One chunk or less: part(0, n) itself.
+template <class Part>
+double sum_in_chunks(std::size_t n, std::size_t chunk, int threads, const Part& part) {
+  const std::size_t chunks = (n + chunk - 1) / chunk;
+  if (chunks <= 1) return part(std::size_t{0}, n);
+  std::vector<double> sums(chunks);
+  run_tasks(threads, chunks,
+            [&](std::size_t c) { sums[c] = part(c * chunk, std::min(n, (c + 1) * chunk)); });
+  double total = 0.0;
+  for (double x : sums) total += x;
+  return total;
+}
 
 // The reference loop: adds, for each bond b between i = first[b] and
 // j = second[b], the spring force k_eff * dl * u to element i and its

@@ -4,12 +4,16 @@
 // task that throws leaves the others to run and the first exception in
 // task order comes back; a run_tasks from inside a task runs in order (no
 // deadlock); two program threads calling at once both finish (one runs its
-// tasks itself); and the workers still answer after sleeping.
+// tasks itself); and the workers still answer after sleeping. A lost
+// wake-up would hang: a watchdog ends the program after 60 s (the tests
+// take a fraction of a second).
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <cstddef>
+#include <cstdio>
+#include <cstdlib>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -22,6 +26,22 @@
 
 namespace myodem {
 namespace {
+
+class Watchdog : public ::testing::Environment {
+ public:
+  void SetUp() override {
+    std::thread([] {
+      std::this_thread::sleep_for(std::chrono::seconds(60));
+      std::fprintf(stderr, "test_parallel: still running after 60 s (a lost wake-up?)\n");
+      std::abort();
+    }).detach();
+  }
+};
+const auto* const watchdog = ::testing::AddGlobalTestEnvironment(new Watchdog);
+
+void add_twice_to(std::size_t t);
+std::atomic<int> plain_function_calls{0};
+void add_twice_to(std::size_t t) { plain_function_calls.fetch_add(2 * static_cast<int>(t) + 2); }
 
 TEST(Parallel, EveryTaskRunsOnceOnItsThreadForAnyCounts) {
   for (int threads : {2, 3, 8}) {
@@ -115,6 +135,24 @@ TEST(Parallel, AStdFunctionRunsTheSame) {
   const std::function<void(std::size_t)> fn = [&](std::size_t t) { out[t] = int(t) * 2; };
   run_tasks(3, 9, fn);
   for (std::size_t t = 0; t < out.size(); ++t) EXPECT_EQ(out[t], int(t) * 2);
+}
+
+// A worker that sat out some calls (fewer threads) runs its tasks again
+// when it is called (each worker counts its own calls).
+TEST(Parallel, AWorkerThatSatOutCallsRunsItsTasksAgain) {
+  for (int round = 0; round < 3; ++round) {
+    std::vector<std::atomic<int>> runs(3);
+    run_tasks(3, 3, [&](std::size_t t) { runs[t].fetch_add(1); });
+    for (auto& r : runs) EXPECT_EQ(r.load(), 1);
+    for (int call = 0; call < 1000; ++call) run_tasks(2, 2, [&](std::size_t) {});
+  }
+}
+
+// A function's name (not only a lambda) is a task.
+TEST(Parallel, AFunctionNameIsATask) {
+  plain_function_calls = 0;
+  run_tasks(2, 4, add_twice_to);
+  EXPECT_EQ(plain_function_calls.load(), 2 + 4 + 6 + 8);
 }
 
 }  // namespace

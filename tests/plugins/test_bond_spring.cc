@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -367,6 +368,39 @@ TEST(BondSpringThreads, TwoThreadsMatchOneAndAreDeterministic) {
       for (Index i : r->model().set("top")) EXPECT_NEAR(s.pz[i], 19e-3 + moved, 1e-15);
     }
   }
+}
+
+// sum_in_chunks (BondSpring's energy): the chunks' sums added in chunk
+// order, whatever the threads: on 1, 2, 3 and 8 threads the very bits of
+// the in-order sum of the chunks' sums, for terms of many magnitudes (added
+// in another order they round apart), counts of 0, 1, a chunk, and a
+// remainder; and one chunk is the plain sum.
+TEST(BondSpringThreads, ChunkedSumsGiveTheSameBitsOnAnyThreads) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> exponent(-12.0, 6.0);
+  std::vector<double> x(50000);
+  for (double& v : x) v = std::pow(10.0, exponent(rng));
+  auto part = [&](std::size_t begin, std::size_t end) {
+    double total = 0.0;
+    for (std::size_t b = begin; b < end; ++b) total += x[b];
+    return total;
+  };
+  for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{1000}, std::size_t{4096}, std::size_t{50000}}) {
+    SCOPED_TRACE(n);
+    const std::size_t chunk = 4096;
+    double in_order = 0.0;
+    for (std::size_t c = 0; c * chunk < n; ++c) in_order += part(c * chunk, std::min(n, (c + 1) * chunk));
+    if (n <= chunk) EXPECT_EQ(in_order, part(0, n));
+    for (int threads : {1, 2, 3, 8}) {
+      SCOPED_TRACE(threads);
+      const double sum = sum_in_chunks(n, chunk, threads, part);
+      EXPECT_EQ(std::memcmp(&sum, &in_order, sizeof sum), 0) << sum << " " << in_order;
+    }
+  }
+  // the terms do round apart in another order (else the test could not tell)
+  double reversed = 0.0;
+  for (std::size_t c = 50000 / 4096 + 1; c-- > 0;) reversed += part(c * 4096, std::min<std::size_t>(50000, (c + 1) * 4096));
+  EXPECT_NE(reversed, sum_in_chunks(50000, 4096, 1, part));
 }
 
 // A family of several energy chunks (41,704 springs, BondSpring sums its

@@ -164,9 +164,14 @@ void run_tasks(int threads, std::size_t tasks, Task&& task) {
     return;
   }
   using Callable = std::remove_reference_t<Task>;
-  run_task_ref(threads, tasks,
-               TaskRef{[](void* f, std::size_t t) { (*static_cast<Callable*>(f))(t); },
-                       const_cast<void*>(static_cast<const void*>(std::addressof(task)))});
+  if constexpr (std::is_function_v<Callable>) {  // a function's name: call it through its pointer
+    Callable* const f = task;
+    run_tasks(threads, tasks, [f](std::size_t t) { f(t); });
+  } else {
+    run_task_ref(threads, tasks,
+                 TaskRef{[](void* f, std::size_t t) { (*static_cast<Callable*>(f))(t); },
+                         const_cast<void*>(static_cast<const void*>(std::addressof(task)))});
+  }
 }
 
 // The tangent stiffness matrix K = -df/dx (N/m) of the current

@@ -3,6 +3,11 @@
 // MYODEM_SDK_ABI_VERSION changes whenever a header of the SDK changes a type a
 // plugin sees (State, Model, Params, Plugin, Context, Registry). The loader
 // refuses a plugin built against another ABI version, naming both.
+// Functions may be added to the SDK without a new version (a plugin built
+// before them still loads); a plugin built with them needs a host that has
+// them: run_task_ref (which the run_tasks template calls) is in the host
+// from c4bff4c (2026-12-23) on, and an older host of ABI 4 refuses such a
+// plugin with dlopen's "undefined symbol" instead of the version message.
 #pragma once
 
 #define MYODEM_VERSION_MAJOR 0
