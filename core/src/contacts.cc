@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
+#include "myodem/plugin.h"
 #include "ode_bridge.h"
 
 namespace myodem {
@@ -202,7 +204,7 @@ void OdeContacts::refresh(const Model& model) {
   ++refreshes_;
 }
 
-void OdeContacts::update(const Model& model) {
+void OdeContacts::update(const Model& model, int threads) {
   if (!enabled()) return;
   if (!top_ || stale_ || ref_x_.size() != model.element_count()) {
     refresh(model);
@@ -213,17 +215,37 @@ void OdeContacts::update(const Model& model) {
   const double* px = s.px.data();
   const double* py = s.py.data();
   const double* pz = s.pz.data();
+  const bool everyone = members_.size() == s.size();
+  // the largest squared move of the members among elements [begin, end)
+  auto worst_in = [&](std::size_t begin, std::size_t end) {
+    double worst = 0.0;
+    if (everyone) {
+      for (std::size_t i = begin; i < end; ++i) {
+        const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
+        worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+      }
+    } else {  // members_ is sorted
+      const auto first = std::lower_bound(members_.begin(), members_.end(), static_cast<Index>(begin));
+      const auto last = std::lower_bound(first, members_.end(), static_cast<Index>(end));
+      for (auto it = first; it != last; ++it) {
+        const Index i = *it;
+        const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
+        worst = std::max(worst, dx * dx + dy * dy + dz * dz);
+      }
+    }
+    return worst;
+  };
   double worst = 0.0;
-  if (members_.size() == s.size()) {
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
-      worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-    }
+  const std::size_t n = s.size();
+  if (threads > 1) {
+    // the integrator's split: thread t, elements [t n / T, (t + 1) n / T)
+    std::vector<double> part(static_cast<std::size_t>(threads), 0.0);
+    run_tasks(threads, part.size(), [&](std::size_t t) {
+      part[t] = worst_in(t * n / part.size(), (t + 1) * n / part.size());
+    });
+    for (double w : part) worst = std::max(worst, w);  // a max: the same on any threads
   } else {
-    for (Index i : members_) {
-      const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
-      worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-    }
+    worst = worst_in(0, n);
   }
   if (worst > limit) refresh(model);
 }

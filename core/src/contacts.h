@@ -37,10 +37,15 @@ class OdeContacts : public ContactList {
   std::span<const Index> second() const override { return second_; }
 
   bool enabled() const { return skin_ > 0.0; }
+  std::size_t member_count() const { return members_.size(); }  // elements ODE sees (after a refresh)
   double skin() const { return skin_; }
 
   // Refreshes the candidates if needed (first call: builds the spaces).
-  void update(const Model& model);
+  // The check (has a member moved half the skin?) runs on `threads`
+  // threads, over the integration's element ranges (each thread reads the
+  // positions its core wrote; a serial pass would fetch every line of the
+  // other core's half each step).
+  void update(const Model& model, int threads = 1);
   // Forces a refresh now.
   void refresh(const Model& model);
 

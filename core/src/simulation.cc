@@ -651,7 +651,7 @@ void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
   // 2 threads: 8-10 us instead of 17-18 us a step; bench/README.md)
   clear_forces(model_.state(), context_.threads_for(model_.element_count()));
   timer.lap(HostPhase::kClearForces);
-  contacts_.update(model_);
+  contacts_.update(model_, context_.threads_for(model_.element_count()));
   timer.lap(HostPhase::kContacts);
   timer.call(lists.pre, lists.pre_rows, context_, &Plugin::pre_force);
   timer.lap(HostPhase::kPreForce);

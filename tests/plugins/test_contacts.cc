@@ -131,6 +131,33 @@ TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
   contacts.update(model);
   EXPECT_EQ(contacts.refreshes(), 2u);
   EXPECT_EQ(listed(contacts), brute_force(model, skin));
+  // the check on 2 and 3 threads (each its part of the elements, the
+  // integrator's split): a move of 0.51 skin is seen in the last member of
+  // every thread's part (all elements members, and the odd ones only)
+  for (bool every_other : {false, true}) {
+    std::vector<Index> members;
+    for (std::size_t i = every_other ? 1 : 0; i < s.size(); i += every_other ? 2 : 1)
+      members.push_back(static_cast<Index>(i));
+    OdeContacts list(32);  // a new list: requests add up (one for all stays all)
+    list.require(skin, members);
+    list.refresh(model);
+    ASSERT_EQ(list.member_count(), members.size());
+    for (int threads : {2, 3}) {
+      for (int part = 0; part < threads; ++part) {
+        SCOPED_TRACE(std::to_string(threads) + " threads, part " + std::to_string(part));
+        const std::size_t before = list.refreshes();
+        list.update(model, threads);
+        EXPECT_EQ(list.refreshes(), before);  // nothing moved since the refresh
+        // the last member of this thread's part moves 0.51 skin
+        const std::size_t end = (static_cast<std::size_t>(part) + 1) * s.size() / static_cast<std::size_t>(threads);
+        std::size_t i = end - 1;
+        if (every_other && i % 2 == 0) --i;
+        s.px[i] += 0.51 * skin;
+        list.update(model, threads);
+        EXPECT_EQ(list.refreshes(), before + 1) << "element " << i;
+      }
+    }
+  }
 }
 
 TEST(SphereContact, PenaltyForceIsStiffnessTimesOverlap) {
