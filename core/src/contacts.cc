@@ -7,6 +7,7 @@
 #include <cmath>
 #include <vector>
 
+#include "integrator.h"
 #include "myodem/plugin.h"
 #include "ode_bridge.h"
 
@@ -238,10 +239,10 @@ void OdeContacts::update(const Model& model, int threads) {
   double worst = 0.0;
   const std::size_t n = s.size();
   if (threads > 1) {
-    // the integrator's split: thread t, elements [t n / T, (t + 1) n / T)
+    // the integrator's split (integrator.h)
     std::vector<double> part(static_cast<std::size_t>(threads), 0.0);
     run_tasks(threads, part.size(), [&](std::size_t t) {
-      part[t] = worst_in(t * n / part.size(), (t + 1) * n / part.size());
+      part[t] = worst_in(thread_range_start(t, part.size(), n), thread_range_start(t + 1, part.size(), n));
     });
     for (double w : part) worst = std::max(worst, w);  // a max: the same on any threads
   } else {

@@ -25,8 +25,10 @@ inline double select_bits(std::uint64_t mask, double when_set, double otherwise)
 // (run_tasks: thread t runs task t, the same at every call)
 template <class Fn>
 void for_each_thread_range(int threads, long long n, const Fn& fn) {
-  run_tasks(threads, static_cast<std::size_t>(threads),
-            [&](std::size_t t) { fn(static_cast<long long>(t) * n / threads, static_cast<long long>(t + 1) * n / threads); });
+  const auto T = static_cast<std::size_t>(threads), count = static_cast<std::size_t>(n);
+  run_tasks(threads, T, [&](std::size_t t) {
+    fn(static_cast<long long>(thread_range_start(t, T, count)), static_cast<long long>(thread_range_start(t + 1, T, count)));
+  });
 }
 }  // namespace
 

@@ -2,6 +2,7 @@
 // several times slower than this plain kernel, ARCHITECTURE.md section 3).
 #pragma once
 
+#include <cstddef>
 #include <span>
 #include <vector>
 
@@ -24,6 +25,12 @@ void integrator_baseline_only(bool yes);
 
 // Sets every force to zero (threads as above).
 void clear_forces(State& state, int threads = 1);
+
+// The host's one split of the elements over T threads: thread t has
+// [thread_range_start(t), thread_range_start(t + 1)), t n / T rounded down
+// (the force clear, the integration and the contact list's check use it,
+// so each thread reads the lines its core wrote).
+inline std::size_t thread_range_start(std::size_t t, std::size_t threads, std::size_t n) { return t * n / threads; }
 
 // Largest stable time step: the highest angular frequency is bounded by
 // omega_max^2 <= max_i 2 k_i / m_i (Gershgorin on M^-1 K), k_i the sum of

@@ -180,13 +180,13 @@ Pool& pool() {
 }  // namespace
 
 void run_task_ref(int threads, std::size_t tasks, TaskRef task) {
+  auto in_order = [&] { run_tasks_in_order(tasks, [task](std::size_t t) { task.call(task.context, t); }); };
   if (threads <= 1 || tasks <= 1) {
-    run_tasks_in_order(tasks, [task](std::size_t t) { task.call(task.context, t); });
+    in_order();
     return;
   }
   if (static_cast<std::size_t>(threads) > tasks) threads = static_cast<int>(tasks);
-  if (!pool().run(threads, tasks, task))
-    run_tasks_in_order(tasks, [task](std::size_t t) { task.call(task.context, t); });
+  if (!pool().run(threads, tasks, task)) in_order();
 }
 
 void run_tasks(int threads, std::size_t tasks, const std::function<void(std::size_t)>& task) {
