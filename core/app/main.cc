@@ -78,8 +78,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 256));
   std::size_t run_grain = myodem::kParallelGrain;
   run->add_option("--parallel-grain", run_grain,
-                  "with --threads: a loop is shared between threads only if each gets at least this many bonds or "
-                  "elements (default " + std::to_string(myodem::kParallelGrain) + "; 0: share every loop)")
+                  "with --threads: a model of fewer than 2 x this many elements runs on one thread (default " +
+                      std::to_string(myodem::kParallelGrain) + "; 0: every model on its threads)")
       ->check(CLI::NonNegativeNumber);
   std::string run_initial_state;
   std::vector<std::string> run_save_state;

@@ -102,9 +102,10 @@ struct RunOptions {
   bool terminal = false;          // live progress line
   bool profile = false;           // time every step's phases (else 1 in 64)
   int threads = 1;                // threads inside the run (kernels, integrator)
-  // Context::parallel_grain: the least work (bonds, elements) a loop gives
-  // a thread; a model of fewer than 2 x this elements runs on one thread
-  // (0: every loop on `threads`, for the tests of the threaded kernels)
+  // Context::parallel_grain: a model of fewer than 2 x this elements runs
+  // on one thread (0: every model and loop on `threads`, for the tests of
+  // the threaded kernels); in a threaded run a loop's split is
+  // Context::threads_for's
   std::size_t parallel_grain = kParallelGrain;
   std::string command_line;
   std::map<std::string, std::string> overrides;

@@ -109,7 +109,7 @@ TEST(Cli, ThreadsAreCappedAtTheCores) {
   EXPECT_EQ(json["threads"], 1);
   if (cores > 1) {
     EXPECT_EQ(json["threads_requested"], cores);
-    EXPECT_NE(output.find("the model has 4 elements, too few to share between threads (at least 4096 a thread, "
+    EXPECT_NE(output.find("the model has 4 elements, too few to share between threads (at least 2048 a thread, "
                           "--parallel-grain); running on 1"),
               std::string::npos)
         << output;
@@ -159,19 +159,24 @@ TEST(Cli, RunTasksRunsEveryTaskAndRethrowsTheFirstException) {
   }
 }
 
-// Context::threads_for: the threads a loop of so many items gets
+// Context::threads_for: the threads a loop of so many items gets in a
+// threaded run: all of them from kLoopGrain (64) items a thread, whatever
+// the model-size grain
 TEST(Cli, ThreadsForALoopFollowTheGrain) {
   OdeContacts contacts;
   Model model;
   Context ctx{model, contacts};
   ctx.threads = 2;
-  ctx.parallel_grain = 4096;
+  ctx.parallel_grain = 2048;
   EXPECT_EQ(ctx.threads_for(0), 1);
-  EXPECT_EQ(ctx.threads_for(8191), 1);
-  EXPECT_EQ(ctx.threads_for(8192), 2);
+  EXPECT_EQ(ctx.threads_for(127), 1);
+  EXPECT_EQ(ctx.threads_for(128), 2);
   EXPECT_EQ(ctx.threads_for(1000000), 2);
   ctx.threads = 3;
-  EXPECT_EQ(ctx.threads_for(3 * 4096 - 1), 2);
+  EXPECT_EQ(ctx.threads_for(3 * 64 - 1), 2);
+  EXPECT_EQ(ctx.threads_for(3 * 64), 3);
+  ctx.parallel_grain = 100000;  // the model-size grain does not change a loop's split
+  EXPECT_EQ(ctx.threads_for(3 * 64), 3);
   ctx.parallel_grain = 0;
   EXPECT_EQ(ctx.threads_for(1), 3);
   ctx.threads = 1;

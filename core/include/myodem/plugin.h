@@ -67,7 +67,9 @@ class ContactList {
 
 // What the current time step looks like to a plugin.
 // The default of Context::parallel_grain (and of myodem run --parallel-grain)
-inline constexpr std::size_t kDefaultParallelGrain = 4096;
+inline constexpr std::size_t kDefaultParallelGrain = 2048;
+// The least items a thread gets in a loop of a threaded run (Context::threads_for)
+inline constexpr std::size_t kLoopGrain = 64;
 
 struct Context {
   Context(Model& model_, ContactList& contacts_) : model(model_), contacts(contacts_) {}
@@ -99,19 +101,23 @@ struct Context {
   // Threads a plugin may use inside one phase (myodem run --threads N).
   // Known from init() on; use run_tasks() to spread work over them.
   int threads = 1;
-  // The least work a thread should get: a loop of `items` bonds, elements
-  // or pairs is split over threads only if each gets at least this many
-  // (myodem run --parallel-grain; 0: split every loop, for tests). Handing
-  // a loop to a second thread and back costs microseconds (the cache lines
-  // it reads and writes move between the cores), more than the few
-  // thousand items it would save (bench/README.md, "Threads inside a run").
+  // The least elements a thread should get: the host runs a model of
+  // fewer than 2 x this many elements on one thread (threads is then 1;
+  // myodem run --parallel-grain; 0: every model on its threads, for tests).
+  // Below that a step is too short for the hand-overs (about 1-2 us each,
+  // a dozen a step) and for the cache lines they move between the cores
+  // (bench/README.md, "Threads inside a run").
   std::size_t parallel_grain = kDefaultParallelGrain;
 
-  // Threads worth a loop of `items`: `threads`, or fewer so that each gets
-  // at least `parallel_grain` items (at least 1). Decide it in init().
+  // Threads for a loop of `items` bonds, elements or pairs: `threads`, or
+  // fewer so that each gets at least kLoopGrain items (at least 1). Decide
+  // it in init(). In a threaded run every loop of some size takes all the
+  // threads: a loop left on one thread (a small family) writes forces of
+  // elements that another thread then integrates, and that costs more
+  // than the split (measured on the pennate MTC: bench/README.md).
   int threads_for(std::size_t items) const {
     if (threads <= 1 || parallel_grain == 0) return threads < 1 ? 1 : threads;
-    const std::size_t fit = items / parallel_grain;
+    const std::size_t fit = items / kLoopGrain;
     return fit < 1 ? 1 : (fit < static_cast<std::size_t>(threads) ? static_cast<int>(fit) : threads);
   }
 };
