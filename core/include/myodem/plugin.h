@@ -114,7 +114,7 @@ struct Context {
   // it in init(). In a threaded run every loop of some size takes all the
   // threads: a loop left on one thread (a small family) writes forces of
   // elements that another thread then integrates, and that costs more
-  // than the split (measured on the pennate MTC: bench/README.md).
+  // than the split (measured on the pennate MTCs: bench/README.md).
   int threads_for(std::size_t items) const {
     if (threads <= 1 || parallel_grain == 0) return threads < 1 ? 1 : threads;
     const std::size_t fit = items / kLoopGrain;
