@@ -17,6 +17,7 @@
   <Param name="aponeurosis_layers" value="2" unit="1" doc="aponeurosis thickness in lattice columns"/>
   <Param name="finger_length" value="2" unit="1" doc="tendon elements of each finger-like insertion"/>
   <Param name="numbering" value="morton" doc="element order: morton (the figures of the docs) or structured (most springs in BondSpring's stencil spans: a step about 1.7x faster at the paper's resolution; the same model, the forces summed in another order)"/>
+  <Param name="numbering_slabs" value="1" unit="1" doc="with numbering=structured: the layers in this many slabs numbered one after the other (1-4); as many as --threads (2 threads: a step about 1.25x faster at the paper's resolution)"/>
   <Param name="title" value="Pennate MTC, ${angle} deg" doc="plot title"/>
   <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>
   <Param name="alpha_max" value="1" unit="1" doc="activation level"/>
@@ -42,7 +43,7 @@
   <Param name="max_newton_iterations" value="100" unit="1" doc="newton: iterations allowed per load level"/>
 
   <Step label="build">
-    <BuildPennateMTC pennation_angle="${angle}" fibers="${fibers}" layers="${layers}" element_radius="${element_radius}" aponeurosis_layers="${aponeurosis_layers}" finger_length="${finger_length}" ecm_axial_angle="${ecm_axial_angle}" numbering="${numbering}"/>
+    <BuildPennateMTC pennation_angle="${angle}" fibers="${fibers}" layers="${layers}" element_radius="${element_radius}" aponeurosis_layers="${aponeurosis_layers}" finger_length="${finger_length}" ecm_axial_angle="${ecm_axial_angle}" numbering="${numbering}" numbering_slabs="${numbering_slabs}"/>
   </Step>
 
   <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>

@@ -50,6 +50,7 @@ pennate::Config parse(const Params& p) {
   c.ecm_axial_angle_deg = p.real("ecm_axial_angle");
   c.link_cutoff = p.real("link_cutoff");
   c.structured_numbering = p.text("numbering") == "structured";
+  c.numbering_slabs = small_int(p, "numbering_slabs", 1, 4);
   return c;
 }
 
@@ -186,6 +187,10 @@ myodem::PluginDescriptor descriptor() {
                            "chains one after the other, each bottom to top, then the tendon lattices row by "
                            "row, then the epimysium: most springs join e to e + a constant, which BondSpring "
                            "runs as stencil spans, a step about 1.7x faster at the paper's resolution)"),
+      myodem::int_param("numbering_slabs", "1",
+                        "with numbering=\"structured\": the layers in this many slabs of consecutive layers (1-4), "
+                        "numbered one after the other; as many as --threads, so that each thread's element range "
+                        "holds its share of every spring family"),
       myodem::real_param("muscle_density", "1060", "kg/m^3", "density of material 'muscle' (fiber elements)"),
       myodem::real_param("tendon_density", "1120", "kg/m^3", "density of material 'tendon' (tendons, fingers)"),
       myodem::real_param("epimysium_density", "1120", "kg/m^3", "density of material 'epimysium'"),

@@ -66,6 +66,14 @@ struct Config {
   // other, each bottom to top, then the tendon lattices row by row, then
   // the epimysium (most bonds then join e to e + a constant offset)
   bool structured_numbering = false;
+  // with structured_numbering: the layers cut into this many slabs of
+  // consecutive layers (1-4), numbered one slab after the other, each as
+  // above. With as many slabs as threads every spring family has about its
+  // share of springs in each thread's element range (the host splits the
+  // elements into equal ranges), so each core mostly writes the forces it
+  // integrates (the paper-resolution pennate MTC on 2 threads: 0.41 ms a
+  // step against 0.52 with one slab; bench/README.md)
+  int numbering_slabs = 1;
 };
 
 // An impossible configuration; param() names the parameter to change.
@@ -449,6 +457,14 @@ inline Layout make_layout(const Config& c) {
   const Plan& p = out.plan;
   const double s = p.spacing;
   const int n_y = p.layers, n_c = p.chain_elements;
+  if (c.numbering_slabs < 1 || c.numbering_slabs > 4)
+    throw LayoutError("numbering_slabs", "must be in [1, 4], got " + std::to_string(c.numbering_slabs));
+  if (c.numbering_slabs > 1 && !c.structured_numbering)
+    throw LayoutError("numbering_slabs", "applies to numbering=\"structured\" only (got " +
+                                             std::to_string(c.numbering_slabs) + " slabs with the Morton numbering)");
+  if (c.numbering_slabs > n_y)
+    throw LayoutError("numbering_slabs", std::to_string(c.numbering_slabs) + " slabs for " + std::to_string(n_y) +
+                                             " layers: at most one slab a layer");
 
   // the patterns (at most two distinct counts per layer)
   std::vector<std::vector<detail::PlanePoint>> pattern(n_y);
@@ -473,12 +489,16 @@ inline Layout make_layout(const Config& c) {
   out.fibers.assign(n_fibers, {});
   std::vector<std::uint32_t> finger_base;  // finger element next to the aponeurosis
   int fiber_offset = 0;
-  // each element's place in the structured numbering: group (chains,
-  // tendon lattices, oblique epimysium, sheets), then layer, then chain and
-  // index along it (lattice: row and column)
+  // each element's place in the structured numbering: slab, group
+  // (chains, tendon lattices, oblique epimysium, sheets), then layer, then
+  // chain and index along it (lattice: row and column)
   std::vector<std::uint64_t> structured_key;
   auto key = [](std::uint64_t group, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
     return group << 60 | a << 40 | (b & 0xfffff) << 20 | (c & 0xfffff);
+  };
+  // the slab of layer l, in the key's top two bits (numbering_slabs <= 4)
+  auto slab_of = [&](int l) {
+    return static_cast<std::uint64_t>(static_cast<long long>(l) * c.numbering_slabs / n_y);
   };
   auto y_of = [&](int l) { return (l - 0.5 * (n_y - 1)) * s; };
   for (int l = 0; l < n_y; ++l) {
@@ -503,12 +523,13 @@ inline Layout make_layout(const Config& c) {
         add(q.x, y, q.z, kEpimysium, -1, false, -1, -1);
       }
       const auto L = static_cast<std::uint64_t>(l);
+      const std::uint64_t slab = slab_of(l) << 62;
       if (q.kind == 0)
-        structured_key.push_back(key(0, L, q.chain, q.index));
+        structured_key.push_back(slab | key(0, L, q.chain, q.index));
       else if (q.kind == 1)  // side, layer, row (index), column (chain)
-        structured_key.push_back(key(1, static_cast<std::uint64_t>(q.side) << 16 | L, q.index, q.chain));
+        structured_key.push_back(slab | key(1, static_cast<std::uint64_t>(q.side) << 16 | L, q.index, q.chain));
       else
-        structured_key.push_back(key(2, L, before >> 20, before));
+        structured_key.push_back(slab | key(2, L, before >> 20, before));
     }
     fiber_offset += p.per_layer[l];
   }
@@ -517,7 +538,7 @@ inline Layout make_layout(const Config& c) {
     const double y = sheet == 0 ? y_of(0) - s : y_of(n_y - 1) + s;
     for (const auto& q : pattern[l])
       if (q.in_muscle) {
-        structured_key.push_back(key(3, static_cast<std::uint64_t>(sheet), out.x.size() >> 20, out.x.size()));
+        structured_key.push_back(slab_of(l) << 62 | key(3, static_cast<std::uint64_t>(sheet), out.x.size() >> 20, out.x.size()));
         add(q.x, y, q.z, kEpimysium, -1, false, -1, -1);
       }
   }

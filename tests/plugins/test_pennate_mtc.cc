@@ -339,14 +339,18 @@ TEST_F(PennateMTC, DefaultModelHas400FibersAtTwentyDegrees) {
 // 99.6-100%, tendon 94.5-98.0%; with the Morton numbering 0-16% for these
 // families, 0-38% for all).
 TEST(PennateLayout, StructuredNumberingIsTheSameModelInStencilOrder) {
-  for (double angle : {10.0, 20.0, 40.0}) {
+  for (double angle : {10.0, 20.0, 40.0})
+  for (int slabs : {1, 2, 3}) {
     SCOPED_TRACE(angle);
+    SCOPED_TRACE(slabs);
     pennate::Config c;
     c.fibers = 100;
     c.element_radius = 0.5e-3;
     c.pennation_angle_deg = angle;
     const pennate::Layout m = pennate::make_layout(c);
+    if (slabs > m.plan.layers) continue;  // refused (the next test): 2 layers at 40 degrees
     c.structured_numbering = true;
+    c.numbering_slabs = slabs;
     const pennate::Layout s = pennate::make_layout(c);
     ASSERT_EQ(s.size(), m.size());
     std::map<std::array<double, 3>, std::uint32_t> at;
@@ -398,7 +402,57 @@ TEST(PennateLayout, StructuredNumberingIsTheSameModelInStencilOrder) {
     }
     for (const auto& fiber : s.fibers)
       for (std::size_t k = 1; k < fiber.size(); ++k) EXPECT_EQ(fiber[k], fiber[k - 1] + 1);
+    // the slabs: the layers (the distinct y of the fiber elements) cut into
+    // `slabs` runs of consecutive layers, layer l in slab l slabs / layers;
+    // every element of a slab (the epimysium sheets with the layer next to
+    // them) numbered before every element of the next
+    std::vector<double> ys;
+    for (std::uint32_t e = 0; e < s.size(); ++e)
+      if (s.fiber[e] >= 0) ys.push_back(s.y[e]);
+    std::sort(ys.begin(), ys.end());
+    ys.erase(std::unique(ys.begin(), ys.end(), [](double a, double b) { return std::fabs(a - b) < 1e-9; }), ys.end());
+    const long long layers = static_cast<long long>(ys.size());
+    ASSERT_EQ(layers, s.plan.layers);
+    auto slab_at = [&](double y) {
+      const auto l = std::lower_bound(ys.begin(), ys.end(), y - 1e-9) - ys.begin();  // sheets: -1 -> 0, layers -> last
+      return std::min<long long>(slabs - 1, std::min<long long>(l, layers - 1) * slabs / layers);
+    };
+    long long slab_before = 0;
+    std::vector<std::size_t> count(slabs, 0);
+    for (std::uint32_t e = 0; e < s.size(); ++e) {
+      const long long k = slab_at(s.y[e]);
+      EXPECT_GE(k, slab_before) << "element " << e;
+      slab_before = std::max(slab_before, k);
+      ++count[k];
+    }
+    for (int k = 0; k < slabs; ++k) EXPECT_GT(count[k], s.size() / (2 * slabs)) << "slab " << k;
   }
+}
+
+TEST(PennateLayout, SlabsNeedTheStructuredNumberingAndEnoughLayers) {
+  pennate::Config c;
+  c.fibers = 24;
+  c.element_radius = 1e-3;
+  c.aponeurosis_layers = 1;
+  c.finger_length = 1;
+  c.numbering_slabs = 2;
+  auto param_of = [&] {
+    try {
+      pennate::make_layout(c);
+    } catch (const pennate::LayoutError& e) {
+      return e.param() + ": " + e.what();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(param_of().find("numbering_slabs: applies to numbering=\"structured\" only"), std::string::npos)
+      << param_of();
+  c.structured_numbering = true;
+  EXPECT_EQ(param_of(), "accepted");
+  c.numbering_slabs = 5;
+  EXPECT_NE(param_of().find("numbering_slabs: must be in [1, 4]"), std::string::npos) << param_of();
+  c.numbering_slabs = 4;
+  c.layers = 3;
+  EXPECT_NE(param_of().find("numbering_slabs: 4 slabs for 3 layers"), std::string::npos) << param_of();
 }
 
 TEST_F(PennateMTC, RefusesImpossibleParametersNamingThem) {

@@ -26,14 +26,14 @@ constexpr double kFmax = 0.3;
 // few percent shows and a change of the protocol or the compiler's rounding
 // does not
 double max_isometric(const std::string& scenario, std::map<std::string, std::string> overrides, int fibers,
-                     double measured, const test::TempDir& dir) {
+                     double measured, const test::TempDir& dir, int threads = 1) {
   overrides["strain"] = "0";
   overrides["stretch_duration"] = "0.01";
   overrides["settle"] = "0.1";
   overrides["ramp_duration"] = "0.1";
   overrides["mass_scaling"] = "3e-6";
   overrides["max_residual_force"] = "1e-2";
-  auto run = test::run_experiment(test::scenario(scenario), overrides, dir / scenario);
+  auto run = test::run_experiment(test::scenario(scenario), overrides, dir / scenario, threads);
   EXPECT_EQ(run.record().status, "completed") << scenario << ": " << run.record().message;
   const double force = run.final("activate", "hold.reaction");
   EXPECT_NEAR(force / (fibers * kFmax), measured, 0.02 * measured) << scenario;
@@ -148,6 +148,11 @@ TEST(Architectures, PennateStructuredNumberingGivesTheSameForce) {
   // but not the same bits (measured 5.4323385447 against 5.4323385435 N):
   // the springs are summed in another order, so the option reached the builder
   EXPECT_NE(structured, morton);
+  // and in two slabs of layers (numbering_slabs, for 2 threads), on 2 threads
+  overrides["numbering_slabs"] = "2";
+  test::TempDir slabs_dir{"pennate_slabs"};
+  const double slabs = max_isometric("pennate_mtc.xml", overrides, 24, 0.754, slabs_dir, 2);
+  EXPECT_NEAR(slabs, morton, 1e-6 * morton);
 }
 
 }  // namespace
