@@ -274,6 +274,14 @@ inline Plan make_plan(const Config& c) {
   p.layers = static_cast<int>(n_y);
   p.per_layer.assign(n_y, static_cast<int>(n / n_y));
   for (long long l = 0; l < n % n_y; ++l) ++p.per_layer[l];
+  if (c.numbering_slabs < 1 || c.numbering_slabs > 4)
+    throw LayoutError("numbering_slabs", "must be in [1, 4], got " + std::to_string(c.numbering_slabs));
+  if (c.numbering_slabs > 1 && !c.structured_numbering)
+    throw LayoutError("numbering_slabs", "applies to numbering=\"structured\" only (got " +
+                                             std::to_string(c.numbering_slabs) + " slabs with the Morton numbering)");
+  if (c.numbering_slabs > n_y)
+    throw LayoutError("numbering_slabs", std::to_string(c.numbering_slabs) + " slabs for " + std::to_string(n_y) +
+                                             " layers: at most one slab a layer");
   return p;
 }
 
@@ -457,14 +465,6 @@ inline Layout make_layout(const Config& c) {
   const Plan& p = out.plan;
   const double s = p.spacing;
   const int n_y = p.layers, n_c = p.chain_elements;
-  if (c.numbering_slabs < 1 || c.numbering_slabs > 4)
-    throw LayoutError("numbering_slabs", "must be in [1, 4], got " + std::to_string(c.numbering_slabs));
-  if (c.numbering_slabs > 1 && !c.structured_numbering)
-    throw LayoutError("numbering_slabs", "applies to numbering=\"structured\" only (got " +
-                                             std::to_string(c.numbering_slabs) + " slabs with the Morton numbering)");
-  if (c.numbering_slabs > n_y)
-    throw LayoutError("numbering_slabs", std::to_string(c.numbering_slabs) + " slabs for " + std::to_string(n_y) +
-                                             " layers: at most one slab a layer");
 
   // the patterns (at most two distinct counts per layer)
   std::vector<std::vector<detail::PlanePoint>> pattern(n_y);
