@@ -236,19 +236,14 @@ void OdeContacts::update(const Model& model, int threads) {
     }
     return worst;
   };
-  double worst = 0.0;
-  const std::size_t n = s.size();
-  if (threads > 1) {
-    // the integrator's split (integrator.h)
-    std::vector<double> part(static_cast<std::size_t>(threads), 0.0);
-    run_tasks(threads, part.size(), [&](std::size_t t) {
-      part[t] = worst_in(thread_range_start(t, part.size(), n), thread_range_start(t + 1, part.size(), n));
-    });
-    for (double w : part) worst = std::max(worst, w);  // a max: the same on any threads
-  } else {
-    worst = worst_in(0, n);
-  }
-  if (worst > limit) refresh(model);
+  // the integrator's split (integrator.h); one thread: the plain loop
+  const std::size_t n = s.size(), parts = static_cast<std::size_t>(std::max(1, threads));
+  worst_part_.assign(parts, 0.0);
+  run_tasks(threads, parts, [&](std::size_t t) {
+    worst_part_[t] = worst_in(thread_range_start(t, parts, n), thread_range_start(t + 1, parts, n));
+  });
+  // a max: the same on any threads
+  if (*std::max_element(worst_part_.begin(), worst_part_.end()) > limit) refresh(model);
 }
 
 std::size_t OdeContacts::memory_bytes() const {

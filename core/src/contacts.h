@@ -77,6 +77,7 @@ class OdeContacts : public ContactList {
   std::vector<std::size_t> bond_offset_;
   std::vector<Index> bond_neighbor_;
   std::vector<double> ref_x_, ref_y_, ref_z_;  // positions at the last refresh
+  std::vector<double> worst_part_;  // update(): each thread's largest squared move
   std::vector<Index> first_, second_;
   std::vector<std::pair<Index, Index>> scratch_;
   std::vector<dxGeom*> survivors_;

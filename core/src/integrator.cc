@@ -116,13 +116,9 @@ void integrate_symplectic_euler(State& s, double dt, double damping, int threads
     advance_range(begin, end, keep, gain, dt, s.px.data(), s.py.data(), s.pz.data(), s.vx.data(), s.vy.data(),
                   s.vz.data(), s.fx.data(), s.fy.data(), s.fz.data(), s.inv_mass.data(), s.prescribed.data());
   };
-  // the serial loop stays outside the worker pool: even a call on one
-  // thread through it costs more than a small model's whole step
-  if (threads > 1) {  // the caller decides (Context::threads_for)
-    for_each_thread_range(threads, n, range);
-  } else {
-    range(0, n);
-  }
+  // one thread: run_tasks calls the range in place (no pool, no indirect
+  // call); the caller decides the threads (Context::threads_for)
+  for_each_thread_range(std::max(1, threads), n, range);
 }
 
 double stable_time_step(const State& s, std::span<const double> k, double safety_factor) {

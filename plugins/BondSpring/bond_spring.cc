@@ -157,7 +157,7 @@ class BondSpring final : public myodem::Plugin {
             config_.damping_ratio * 2.0 * std::sqrt(k * reduced_mass);
       }
     }
-    // a small family (the MTJ's few thousand springs) stays on one thread
+    // the run's threads (a family of fewer than 64 springs a thread: fewer)
     threads_ = ctx.threads_for(bonds_->size());
     bonds_->threads = threads_;
     if (bonds_->damping.empty()) {

@@ -493,12 +493,12 @@ inline Layout make_layout(const Config& c) {
   // (chains, tendon lattices, oblique epimysium, sheets), then layer, then
   // chain and index along it (lattice: row and column)
   std::vector<std::uint64_t> structured_key;
-  auto key = [](std::uint64_t group, std::uint64_t a, std::uint64_t b, std::uint64_t c) {
-    return group << 60 | a << 40 | (b & 0xfffff) << 20 | (c & 0xfffff);
-  };
-  // the slab of layer l, in the key's top two bits (numbering_slabs <= 4)
+  // the slab of layer l (numbering_slabs <= 4: the key's top two bits)
   auto slab_of = [&](int l) {
     return static_cast<std::uint64_t>(static_cast<long long>(l) * c.numbering_slabs / n_y);
+  };
+  auto key = [&](int layer, std::uint64_t group, std::uint64_t a, std::uint64_t b, std::uint64_t d) {
+    return slab_of(layer) << 62 | group << 60 | a << 40 | (b & 0xfffff) << 20 | (d & 0xfffff);
   };
   auto y_of = [&](int l) { return (l - 0.5 * (n_y - 1)) * s; };
   for (int l = 0; l < n_y; ++l) {
@@ -523,13 +523,12 @@ inline Layout make_layout(const Config& c) {
         add(q.x, y, q.z, kEpimysium, -1, false, -1, -1);
       }
       const auto L = static_cast<std::uint64_t>(l);
-      const std::uint64_t slab = slab_of(l) << 62;
       if (q.kind == 0)
-        structured_key.push_back(slab | key(0, L, q.chain, q.index));
+        structured_key.push_back(key(l, 0, L, q.chain, q.index));
       else if (q.kind == 1)  // side, layer, row (index), column (chain)
-        structured_key.push_back(slab | key(1, static_cast<std::uint64_t>(q.side) << 16 | L, q.index, q.chain));
+        structured_key.push_back(key(l, 1, static_cast<std::uint64_t>(q.side) << 16 | L, q.index, q.chain));
       else
-        structured_key.push_back(slab | key(2, L, before >> 20, before));
+        structured_key.push_back(key(l, 2, L, before >> 20, before));
     }
     fiber_offset += p.per_layer[l];
   }
@@ -538,7 +537,7 @@ inline Layout make_layout(const Config& c) {
     const double y = sheet == 0 ? y_of(0) - s : y_of(n_y - 1) + s;
     for (const auto& q : pattern[l])
       if (q.in_muscle) {
-        structured_key.push_back(slab_of(l) << 62 | key(3, static_cast<std::uint64_t>(sheet), out.x.size() >> 20, out.x.size()));
+        structured_key.push_back(key(l, 3, static_cast<std::uint64_t>(sheet), out.x.size() >> 20, out.x.size()));
         add(q.x, y, q.z, kEpimysium, -1, false, -1, -1);
       }
   }
