@@ -21,7 +21,8 @@
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
   <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
   <Param name="ramp_duration" value="10" unit="s" doc="activation ramp (equation 2, dt)"/>
-  <Param name="ecm_modulus" value="0.1e6" unit="Pa" doc="ECM Young's modulus of both ECM families (the paper's 0.1 MPa; the spring stiffness is E A / l0 with the section radius = the mean element radius, a choice the paper does not fix)"/>
+  <Param name="ecm_modulus" value="0.1e6" unit="Pa" doc="ECM Young's modulus of both ECM families (the paper's 0.1 MPa)"/>
+  <Param name="ecm_radius_ratio" value="1" unit="1" doc="section radius of both ECM families' springs / mean element radius (k = E pi (ratio r_mean)^2 / l0; the paper does not give the section): 1, GranOO's convention, uncalibrated; 0.84 gives the 400-fiber cylinder the paper's 37.3 N (xml_scenarios/README.md, 'A calibrated alternative')"/>
   <Param name="ecm_compression" value="10" unit="1" doc="ECM compression stiffness / tension stiffness, except along the fibers (Figure 6b branch 2; not given by the paper)"/>
   <Param name="ecm_axial_angle" value="30" unit="deg" doc="ECM pairs within this angle of the fiber direction keep the tension stiffness in compression (family ecm_axial; not given by the paper)"/>
   <Param name="epimysium_modulus" value="0.1e6" unit="Pa" doc="epimysium Young's modulus (not given by the paper)"/>
@@ -45,8 +46,8 @@
   <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
   <BondSpring family="tendon" young_modulus="800e6"/>
   <BondSpring family="mtj" young_modulus="400e6"/>
-  <BondSpring family="ecm" young_modulus="${ecm_modulus}" compression_ratio="${ecm_compression}"/>
-  <BondSpring family="ecm_axial" young_modulus="${ecm_modulus}" compression_ratio="1"/>
+  <BondSpring family="ecm" young_modulus="${ecm_modulus}" radius_ratio="${ecm_radius_ratio}" compression_ratio="${ecm_compression}"/>
+  <BondSpring family="ecm_axial" young_modulus="${ecm_modulus}" radius_ratio="${ecm_radius_ratio}" compression_ratio="1"/>
   <BondSpring family="epimysium" young_modulus="${epimysium_modulus}"/>
   <BondSpring family="tendon_epimysium" young_modulus="800e6"/>
   <SphereContact set="fibers" stiffness="${contact_stiffness}" skin="${contact_skin}"/>

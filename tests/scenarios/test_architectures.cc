@@ -10,6 +10,8 @@
 // degrees. The ordering that does not hold yet (10 > 20 degrees) and the
 // paper's values are not asserted (xml_scenarios/README.md).
 #include <cmath>
+#include <sstream>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -129,6 +131,43 @@ TEST(Architectures, PennateForceFallsFrom20To40Degrees) {
   }
   EXPECT_GT(force["20"], force["30"]);
   EXPECT_GT(force["30"], force["40"]);
+}
+
+// The ECM springs' section (`ecm_radius_ratio`, the MTC scenarios' Param;
+// 0.84 is the calibrated alternative of xml_scenarios/README.md) reaches
+// both ECM families and only them, in every MTC scenario, and the model
+// feels it: the coarse 20-degree pennate MTC gives 0.784 of its bound with
+// 0.84 (measured 5.644 N, 2026-12-24) against 0.754 with the default 1, 4%
+// apart, outside the 2% window of max_isometric.
+TEST(Architectures, EcmRadiusRatioReachesBothEcmFamilies) {
+  const std::map<std::string, std::string> pennate = {{"fibers", "24"},       {"element_radius", "1e-3"},
+                                                      {"aponeurosis_layers", "1"}, {"finger_length", "1"},
+                                                      {"angle", "20"},        {"ecm_radius_ratio", "0.84"}};
+  test::TempDir dir{"ecm_ratio"};
+  max_isometric("pennate_mtc.xml", pennate, 24, 0.784, dir);  // its run folder: dir / "pennate_mtc.xml"
+  for (const std::string scenario : {"mtc_parallelepiped_aligned.xml", "mtc_parallelepiped_angled.xml",
+                                     "mtc_cylinder_angled.xml"}) {
+    // built and run for a few steps: only the experiment as run is read
+    auto run = test::run_experiment(test::scenario(scenario),
+                                    {{"fibers", "16"}, {"ecm_radius_ratio", "0.84"}, {"strain", "0"},
+                                     {"stretch_duration", "1e-6"}, {"settle", "0"}, {"ramp_duration", "1e-6"}},
+                                    dir / scenario);
+    ASSERT_EQ(run.record().status, "completed") << scenario << ": " << run.record().message;
+  }
+  for (const std::string scenario : {"pennate_mtc.xml", "mtc_parallelepiped_aligned.xml",
+                                     "mtc_parallelepiped_angled.xml", "mtc_cylinder_angled.xml"}) {
+    SCOPED_TRACE(scenario);
+    // the experiment as run (every ${...} resolved), one element a line
+    std::istringstream xml(test::read_text(dir / scenario / "experiment.xml"));
+    std::vector<std::string> with_ratio;
+    for (std::string line; std::getline(xml, line);)
+      if (line.find("<BondSpring") != std::string::npos && line.find("radius_ratio=") != std::string::npos)
+        with_ratio.push_back(line);
+    ASSERT_EQ(with_ratio.size(), 2u);
+    EXPECT_NE(with_ratio[0].find("family=\"ecm\""), std::string::npos) << with_ratio[0];
+    EXPECT_NE(with_ratio[1].find("family=\"ecm_axial\""), std::string::npos) << with_ratio[1];
+    for (const auto& line : with_ratio) EXPECT_NE(line.find("radius_ratio=\"0.84\""), std::string::npos) << line;
+  }
 }
 
 // The structured numbering (numbering="structured") builds the same model

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -48,6 +49,9 @@ Forces reference_at(double strain) {
 
 // within 1% plus `floor` (N), for forces that are (near) zero
 void expect_close(const Forces& reference, const Forces& other, const std::string& what, double floor = 1e-9) {
+  // the values, for the comments below (ctest -V shows them)
+  std::printf("%s: F_passive %.6g N (reference %.6g), F_global %.6g N (reference %.6g)\n", what.c_str(),
+              other.passive, reference.passive, other.global, reference.global);
   EXPECT_NEAR(other.passive, reference.passive, 0.01 * std::fabs(reference.passive) + floor) << what << " F_passive";
   EXPECT_NEAR(other.global, reference.global, 0.01 * std::fabs(reference.global) + floor) << what << " F_global";
 }
