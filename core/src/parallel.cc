@@ -26,6 +26,8 @@
 #include <immintrin.h>
 #endif
 
+#include <pthread.h>
+
 #include "myodem/plugin.h"
 
 namespace myodem {
@@ -169,12 +171,26 @@ class Pool {
 
 thread_local bool Pool::inside_task = false;
 
-// Not fork-safe: a child of fork() without exec has none of the workers,
-// and its first run_tasks on 2+ threads would wait for them for ever (the
-// host starts its child runs with posix_spawn, core/src/sweep.cc).
+// The pool, created on first use and never destroyed (its threads end with
+// the process). A child of fork() has none of its parent's workers (only
+// the forking thread is copied), and the old pool's mutex may be held by a
+// parent thread that is not there: the child gets a new, empty pool
+// (pthread_atfork), which starts its own workers when it first needs them;
+// the old one is left as it is, unreachable. (A fork from inside a task
+// still leaves that task's caller waiting in the child; the host itself
+// starts its child runs with posix_spawn, core/src/sweep.cc.)
+std::atomic<Pool*> current_pool{nullptr};
+
+void new_pool_in_child() { current_pool.store(new Pool, std::memory_order_relaxed); }
+
 Pool& pool() {
-  static Pool* const instance = new Pool;  // not destroyed: its threads end with the process
-  return *instance;
+  static const bool registered = [] {
+    current_pool.store(new Pool, std::memory_order_release);
+    pthread_atfork(nullptr, nullptr, new_pool_in_child);
+    return true;
+  }();
+  (void)registered;
+  return *current_pool.load(std::memory_order_acquire);
 }
 
 }  // namespace

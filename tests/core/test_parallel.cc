@@ -4,7 +4,8 @@
 // task that throws leaves the others to run and the first exception in
 // task order comes back; a run_tasks from inside a task runs in order (no
 // deadlock); two program threads calling at once both finish (one runs its
-// tasks itself); and the workers still answer after sleeping. A lost
+// tasks itself); the workers still answer after sleeping; and a forked
+// child gets workers of its own. A lost
 // wake-up would hang: a watchdog ends the program after 60 s (the tests
 // take a fraction of a second).
 #include <gtest/gtest.h>
@@ -21,6 +22,9 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "myodem/plugin.h"
 
@@ -153,6 +157,37 @@ TEST(Parallel, AFunctionNameIsATask) {
   plain_function_calls = 0;
   run_tasks(2, 4, add_twice_to);
   EXPECT_EQ(plain_function_calls.load(), 2 + 4 + 6 + 8);
+}
+
+// A child of fork() (no exec) has none of its parent's workers: it gets a
+// pool of its own and its tasks still run on 2 threads, not wait for ever
+// for the parent's workers (a hang ends the child by SIGALRM after 10 s).
+TEST(Parallel, AForkedChildRunsTasksOnWorkersOfItsOwn) {
+  run_tasks(2, 8, [](std::size_t) {});  // the parent's worker is running
+  std::fflush(nullptr);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    alarm(10);
+    std::vector<std::atomic<int>> runs(64);
+    std::vector<std::thread::id> who(64);
+    for (int call = 0; call < 100; ++call)
+      run_tasks(2, 64, [&](std::size_t t) {
+        runs[t].fetch_add(1);
+        who[t] = std::this_thread::get_id();
+      });
+    bool ok = who[1] != std::this_thread::get_id() && who[0] == std::this_thread::get_id();
+    for (auto& r : runs) ok = ok && r.load() == 100;
+    _exit(ok ? 0 : 1);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status)) << "the child ended by signal " << WTERMSIG(status) << " (14: it hung)";
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "the child's tasks did not all run, or not on two threads";
+  // and the parent's pool still works
+  std::atomic<int> sum{0};
+  run_tasks(2, 10, [&](std::size_t t) { sum.fetch_add(static_cast<int>(t)); });
+  EXPECT_EQ(sum.load(), 45);
 }
 
 }  // namespace
