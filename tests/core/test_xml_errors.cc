@@ -353,6 +353,40 @@ TEST(XmlErrors, SetValuesMayUseEarlierParameters) {
   }
 }
 
+// A parameter whose value is an expression keeps its value inside another
+// expression: "${a}/2" with a = 0.5+0.5 is 0.5, not 0.75 (it goes in within
+// parentheses), in an attribute, in a Param's value and from --set; a plain
+// number, a whole attribute and a text value go in as they are.
+TEST(XmlErrors, AnExpressionParameterKeepsItsValueInsideAnotherExpression) {
+  test::TempDir tmp("exprparam");
+  const fs::path file = tmp / "experiment.xml";
+  test::write_text(file, R"(<Experiment format="1">
+  <Param name="kind" value="single-fiber"/>
+  <Param name="label" value="${kind} run, ${kind}"/>
+  <Param name="a" value="0.5+0.5"/>
+  <Param name="half" value="${a}/2"/>
+  <Param name="neg" value="-2"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="${a}*1e3"/>
+  <BondSpring family="tendon" young_modulus="${neg}^2*${half}*1e6"/>
+  <Step label="hold" duration="${half}"/>
+</Experiment>
+)");
+  auto experiment = load_experiment(file, {}, test::registry());
+  EXPECT_EQ(experiment->param("half")->value, "(0.5+0.5)/2");
+  EXPECT_EQ(experiment->param("label")->value, "single-fiber run, single-fiber");
+  EXPECT_NEAR(experiment->instances[1]->params.real("young_modulus"), 1e3, 1e-9);
+  // (-2)^2 * 0.5, not -2^2 * 0.5
+  EXPECT_NEAR(experiment->instances[2]->params.real("young_modulus"), 2e6, 1e-6);
+  EXPECT_NEAR(experiment->steps.back().duration, 0.5, 1e-15);
+  // from the command line too
+  experiment = load_experiment(file, {{"a", "1+1"}, {"half", "${a}*0.25"}}, test::registry());
+  EXPECT_NEAR(experiment->steps.back().duration, 0.5, 1e-15);
+  EXPECT_NEAR(experiment->instances[1]->params.real("young_modulus"), 2e3, 1e-9);
+}
+
 TEST(XmlErrors, SetOfAnUndeclaredParameterSuggestsNearest) {
   test::TempDir tmp("xmlerr");
   const fs::path file = tmp / "experiment.xml";
