@@ -486,6 +486,7 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
         free_elements.begin());
   struct Partial {
     double largest2 = 0.0, num = 0.0, den = 0.0;
+    long long not_finite = -1;  // the first free element with a NaN or infinite force, in this part
   };
   std::vector<Partial> partial(tasks);
   try {
@@ -503,7 +504,10 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
           Partial p;
           for (std::size_t k = task_begin[t]; k < task_begin[t + 1]; ++k) {
             const Index i = free_elements[k];
-            p.largest2 = std::max(p.largest2, force2(i));
+            const double f2 = force2(i);
+            // (std::max drops a NaN: it is looked for on its own)
+            if (!std::isfinite(f2) && p.not_finite < 0) p.not_finite = static_cast<long long>(i);
+            p.largest2 = std::max(p.largest2, f2);
             if (it > 0) {
               // the last increment dx = v dt and the force change it caused
               const double dx = s.vx[i] * kStep, dy = s.vy[i] * kStep, dz = s.vz[i] * kStep;
@@ -517,14 +521,25 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
           partial[t] = p;
         });
         double largest2 = 0.0, num = 0.0, den = 0.0;
+        long long not_finite = -1;
         for (const Partial& p : partial) {
+          if (not_finite < 0) not_finite = p.not_finite;
           largest2 = std::max(largest2, p.largest2);
           num += p.num;
           den += p.den;
         }
         largest = std::sqrt(largest2);
         timer.lap(HostPhase::kSolve);
-        if (!std::isfinite(largest)) throw RunFailure("relaxation diverged (NaN force) in step '" + step.label + "'");
+        if (not_finite >= 0 || !std::isfinite(largest)) {
+          std::ostringstream msg;
+          msg << "relaxation diverged in step '" << step.label << "' at load level " << level << "/"
+              << step.load_levels << ", iteration " << it << ": NaN or infinite force";
+          if (not_finite >= 0) {
+            const auto e = static_cast<Index>(not_finite);
+            msg << " on element " << not_finite << " at (" << s.px[e] << ", " << s.py[e] << ", " << s.pz[e] << ") m";
+          }
+          throw RunFailure(msg.str());
+        }
         if (largest < step.force_tolerance && constraints_placed(lists) && it > 0) {
           converged = true;
           break;

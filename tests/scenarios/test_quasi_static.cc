@@ -16,6 +16,7 @@
 #include <sstream>
 #include <string>
 
+#include "state_file.h"
 #include "test_support.h"
 
 namespace myodem {
@@ -157,6 +158,31 @@ TEST_P(QuasiStaticPennate, MassScalingTimeScaledRampsAndRelaxationMatchTheDynami
   relax["force_tolerance"] = "1e-4";
   expect_close(reference, run_point(dir, "relax", strain, coarse_pennate(relax), "pennate_mtc.xml"), "relaxation",
                pennate_floor(strain));
+}
+
+// A relaxation that meets a NaN force fails the run, naming the step, the
+// level and the element, instead of counting it converged (std::max drops
+// NaN from the largest residual): a state with one free fiber element at a
+// NaN position, relaxed.
+TEST(QuasiStaticGuard, ARelaxationThatMeetsANaNForceFails) {
+  test::TempDir dir{"relaxnan"};
+  const std::map<std::string, std::string> relax = {{"solver", "relax"}, {"strain", "0.1"}};
+  auto first = test::run_experiment(test::scenario("single_fiber_isometric.xml"), relax, dir / "first");
+  ASSERT_EQ(first.record().status, "completed") << first.record().message;
+  Model& model = first.model();
+  const Index free_fiber_element = model.fibers().at(0).at(1);
+  model.state().px[free_fiber_element] = std::nan("");
+  write_state_file(dir / "nan.bin", model, "stretch", "test");
+  std::string out;
+  EXPECT_EQ(test::run_myodem("run '" + test::scenario("single_fiber_isometric.xml").string() +
+                                 "' --quiet --set solver=relax --set strain=0.1 --initial-state '" +
+                                 (dir / "nan.bin").string() + "' --out '" + (dir / "second").string() + "'",
+                             &out),
+            1)
+      << out;
+  EXPECT_NE(out.find("relaxation diverged in step 'stretch' at load level 1/"), std::string::npos) << out;
+  EXPECT_NE(out.find("NaN or infinite force on element "), std::string::npos) << out;
+  EXPECT_NE(test::read_text(dir / "second" / "run.json").find("\"status\": \"failed\""), std::string::npos);
 }
 
 TEST(QuasiStaticGuard, ACreepingModelFailsTheResidualForceGuard) {
