@@ -78,12 +78,19 @@ std::string experiment_physics(const std::string& document) {
   xmlDocPtr doc = xmlReadMemory(document.data(), static_cast<int>(document.size()), "experiment.xml", nullptr,
                                 XML_PARSE_NONET | XML_PARSE_NOBLANKS | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
   if (!doc) return document;  // not XML: compared as it is
-  if (xmlNode* root = xmlDocGetRootElement(doc)) strip_presentation(root);
-  xmlChar* buffer = nullptr;
-  int size = 0;
-  xmlDocDumpMemory(doc, &buffer, &size);
-  std::string out(reinterpret_cast<const char*>(buffer), static_cast<std::size_t>(size));
-  xmlFree(buffer);
+  xmlNode* root = xmlDocGetRootElement(doc);
+  if (!root) {
+    xmlFreeDoc(doc);
+    return document;
+  }
+  strip_presentation(root);
+  // the root element only: comments before and after it (a file's header)
+  // are not the experiment either
+  xmlBufferPtr buffer = xmlBufferCreate();
+  xmlNodeDump(buffer, doc, root, 0, 0);
+  std::string out(reinterpret_cast<const char*>(xmlBufferContent(buffer)),
+                  static_cast<std::size_t>(xmlBufferLength(buffer)));
+  xmlBufferFree(buffer);
   xmlFreeDoc(doc);
   return out;
 }

@@ -496,7 +496,8 @@ TEST(Sweep, AnEditedExperimentDoesNotResumeItsOldPoints) {
   ASSERT_EQ(run_myodem(args, &out), 0) << out;
   ASSERT_EQ(run_myodem(args, &out), 0) << out;  // unchanged: resumed, nothing run
   EXPECT_NE(out.find("2 points (2 already done)"), std::string::npos) << out;
-  // comments, docs, the table's and the plots' presentation: the same points
+  // comments (inside the root and around it), docs, the table's and the
+  // plots' presentation: the same points
   {
     std::string cosmetic = xml;
     cosmetic.insert(cosmetic.find("<Step"), "<!-- a note of mine -->\n  ");
@@ -506,6 +507,11 @@ TEST(Sweep, AnEditedExperimentDoesNotResumeItsOldPoints) {
     const auto title = cosmetic.find("title=\"Single fiber");
     ASSERT_NE(title, std::string::npos);
     cosmetic.insert(title + 7, "My ");
+    // and the comments before the root element (the file's header) and after it
+    const auto root = cosmetic.find("<Experiment");
+    ASSERT_NE(root, std::string::npos);
+    cosmetic.insert(root, "<!-- my header, edited -->\n");
+    cosmetic += "<!-- a trailing note -->\n";
     test::write_text(file, cosmetic);
     ASSERT_EQ(run_myodem(args, &out), 0) << out;
     EXPECT_NE(out.find("2 points (2 already done)"), std::string::npos) << out;
