@@ -19,6 +19,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -255,16 +256,46 @@ bool same_field(const std::string& key, const nlohmann::ordered_json& have, cons
 // differs in any of them).
 bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted,
                       std::initializer_list<const char*> keys = {"experiment_file", "variable", "values", "set",
-                                                                 "continuation"}) {
+                                                                 "continuation"},
+                      std::string* difference = nullptr) {
   std::ifstream in(file);
   const nlohmann::ordered_json have = nlohmann::ordered_json::parse(in, nullptr, false);
-  if (!have.is_object()) return false;
+  if (!have.is_object()) {
+    if (difference) *difference = "its " + file.filename().string() + " is not a sweep's record";
+    return false;
+  }
   auto field = [](const nlohmann::ordered_json& j, const char* key) {
     const auto it = j.find(key);
     return it == j.end() ? nlohmann::ordered_json() : *it;
   };
-  for (const char* key : keys)
-    if (!same_field(key, field(have, key), field(wanted, key))) return false;
+  for (const char* key : keys) {
+    const auto h = field(have, key), w = field(wanted, key);
+    if (same_field(key, h, w)) continue;
+    if (!difference) return false;
+    const std::string k = key;
+    auto text = [](const nlohmann::ordered_json& j) { return j.is_null() ? std::string("none") : j.dump(); };
+    if (k == "set" && (h.is_object() || h.is_null()) && w.is_object()) {
+      // the --set options that differ, each as it was and as it is now
+      std::string list;
+      auto option = [](const nlohmann::ordered_json& j, const std::string& name) {
+        const auto it = j.is_object() ? j.find(name) : j.end();
+        return it == j.end() ? std::string("(not set)") : "--set " + name + "=" + it->get<std::string>();
+      };
+      std::set<std::string> names;
+      if (h.is_object())
+        for (const auto& [n, v] : h.items()) names.insert(n);
+      for (const auto& [n, v] : w.items()) names.insert(n);
+      for (const auto& n : names)
+        if (option(h, n) != option(w, n))
+          list += (list.empty() ? "" : "; ") + option(h, n) + " then, " + option(w, n) + " now";
+      *difference = "it was run with other --set options: " + list;
+    } else if (k == "values") {
+      *difference = "it was run with other --vary values (" + text(h) + ", now " + text(w) + ")";
+    } else {
+      *difference = "its " + k + " is " + text(h) + ", now " + text(w);
+    }
+    return false;
+  }
   return true;
 }
 
@@ -315,9 +346,12 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   const fs::path manifest = result.folder / "sweep.json";
   const nlohmann::ordered_json wanted = sweep_manifest(o);
   if (fs::exists(manifest, ec) && !o.force) {
-    if (!manifest_matches(manifest, wanted))
-      throw Error(result.folder.string() + ": holds another sweep (see its sweep.json); nothing was touched. "
-                  "Use --out for a new folder, or --force to start this one again");
+    std::string difference;
+    if (!manifest_matches(manifest, wanted, {"experiment_file", "variable", "values", "set", "continuation"},
+                          &difference))
+      throw Error(result.folder.string() + ": holds another sweep (" + difference +
+                  "); nothing was touched. Use --out for a new folder, or --force to start this one again "
+                  "(which deletes its points)");
   } else if (fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec)) {
     if (!o.force)
       throw Error(result.folder.string() + ": exists and is not a sweep folder; nothing was touched (choose another --out)");
@@ -703,8 +737,10 @@ void check_tabulated(const fs::path& folder, const SweepOptions& o) {
   const fs::path manifest = folder / "sweep.json";
   if (!fs::exists(manifest, ec))
     throw Error(folder.string() + ": no sweep.json: no sweep to tabulate here (run it first, or give its --out)");
-  if (!manifest_matches(manifest, sweep_manifest(o)))
-    throw Error(folder.string() + ": holds another sweep (see its sweep.json); nothing was touched. Give the "
+  std::string difference;
+  if (!manifest_matches(manifest, sweep_manifest(o), {"experiment_file", "variable", "values", "set", "continuation"},
+                        &difference))
+    throw Error(folder.string() + ": holds another sweep (" + difference + "); nothing was touched. Give the "
                 "sweep's own --vary, --set and --continuation to rebuild its table");
 }
 

@@ -334,8 +334,15 @@ TEST(Sweep, TableOnlyRebuildsOnlyItsOwnSweepsTables) {
   EXPECT_EQ(test::read_text(dir / "s" / "table.csv"), table);
   // other values, another --set, a family's or a missing folder: refused, nothing written
   EXPECT_EQ(sweep("--vary strain=0:0.3:0.1 --table-only", plain), 2);
-  EXPECT_NE(out.find(": holds another sweep (see its sweep.json); nothing was touched"), std::string::npos) << out;
+  EXPECT_NE(out.find(": holds another sweep (it was run with other --vary values ([-0.1,0.0,0.1], now "
+                     "[0.0,0.1,0.2,0.3])); nothing was touched"),
+            std::string::npos)
+      << out;
   EXPECT_EQ(sweep("--vary strain=-0.1:0.1:0.1 --set alpha_max=0.5 --table-only", plain), 2);
+  // the message says which option differs
+  EXPECT_NE(out.find("(it was run with other --set options: (not set) then, --set alpha_max=0.5 now)"),
+            std::string::npos)
+      << out;
   EXPECT_EQ(test::read_text(dir / "s" / "table.csv"), table);
   EXPECT_EQ(sweep("--vary strain=0,0.1 --by alpha_max=1 --table-only", fam), 2);
   EXPECT_NE(out.find(": holds another family of curves"), std::string::npos) << out;
@@ -354,7 +361,9 @@ TEST(Sweep, ASweepJsonThatIsNotAnObjectIsAnotherSweeps) {
   std::string out;
   EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (dir / "a").string() + "'", &out),
             2);
-  EXPECT_NE(out.find(": holds another sweep (see its sweep.json); nothing was touched"), std::string::npos) << out;
+  EXPECT_NE(out.find(": holds another sweep (its sweep.json is not a sweep's record); nothing was touched"),
+            std::string::npos)
+      << out;
   EXPECT_EQ(test::read_text(dir / "a" / "sweep.json"), "[1]\n");
 }
 
