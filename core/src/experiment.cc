@@ -618,6 +618,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     const int line = xmlGetLineNo(n);
     // if="expression": the host's own attribute of every plugin element; 0
     // leaves the element out (e.g. an output a sweep's points do not need)
+    bool left_out_now = false;
     if (xmlHasProp(n, BAD_CAST "if")) {
       xmlChar* raw = xmlGetProp(n, BAD_CAST "if");
       const std::string text = reader.substitute(raw ? reinterpret_cast<const char*>(raw) : "", line, name, "if",
@@ -630,16 +631,16 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         reader.fail(line, name, "if", std::string(e.what()) + " (a number or an expression: 0 leaves the element out)");
       }
       xmlUnsetProp(n, BAD_CAST "if");
-      if (keep == 0.0) {
-        left_out.push_back(n);
-        return kLeftOut;
-      }
+      left_out_now = keep == 0.0;
     }
     for (xmlNode* c = n->children; c; c = c->next)
       if (c->type == XML_ELEMENT_NODE || (c->type == XML_TEXT_NODE && !xmlIsBlankNode(c)))
         reader.fail(xmlGetLineNo(c), name, "",
                     c->type == XML_ELEMENT_NODE ? "<" + node_name(c) + "> cannot be inside <" + name + ">: its parameters are attributes"
                                                 : "unexpected text inside <" + name + ">: its parameters are attributes");
+    // an element left out (if=0) is checked as any other, its attributes
+    // and its plugin's own checks, so that a mistake in it shows now and
+    // not on the day it is switched on
     auto values = reader.read_attributes(n, descriptor->params, reader.params);
     auto instance = std::make_unique<PluginInstance>();
     instance->descriptor = descriptor;
@@ -658,6 +659,10 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       reader.fail(line, name, "", "the plugin's constructor failed (an exception that is not a std::exception)");
     }
     if (!instance->plugin) reader.fail(line, name, "", "the plugin's factory returned nothing");
+    if (left_out_now) {
+      left_out.push_back(n);
+      return kLeftOut;
+    }
     DeclCollector collector(declared, order, line, name);
     const std::size_t declared_before = declared.size();
     try {

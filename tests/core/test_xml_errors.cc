@@ -164,6 +164,28 @@ TEST(XmlErrors, AnIfOfZeroLeavesAPluginElementOut) {
   EXPECT_NE(schema.find("<xs:attribute name=\"if\"", sensor), std::string::npos);
 }
 
+// An element left out (if=0) is checked all the same: its attributes'
+// names and values and its plugin's own checks, so that a mistake shows
+// before the day it is switched on
+TEST(XmlErrors, AnElementLeftOutIsCheckedAllTheSame) {
+  const std::string head = R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+)";
+  const std::string tail = R"(
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+  expect_input_error(head + R"(  <ForceSensor if="0" file="force.csv" quantities="time" bogus="1"/>)" + tail,
+                     {6, "ForceSensor", "bogus", {"unknown attribute"}});
+  expect_input_error(head + R"(  <ForceSensor if="0" file="force.csv" quantities="time" every="x"/>)" + tail,
+                     {6, "ForceSensor", "every", {"'x'"}});
+  expect_input_error(head + R"(  <BondSpring if="0" family="fiber" young_modulus="1e3" radius_ratio="-1"/>)" + tail,
+                     {6, "BondSpring", "radius_ratio", {"must be > 0"}});
+}
+
 // a bad value that came from --set says so (the file has a good one)
 TEST(XmlErrors, BadNumberFromTheCommandLineSaysSo) {
   expect_input_error(R"(<Experiment format="1">
