@@ -517,6 +517,9 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         reader.fail(decl.line, "Param", "name",
                     "'" + nm + "' is not a parameter name: letters, digits, '_', '.' and '-', starting with a "
                     "letter or '_'");
+      if (nm == "pi" || nm == "_pi" || nm == "_e")
+        reader.fail(decl.line, "Param", "name",
+                    "'" + nm + "' is a constant of the expressions (pi = 3.14159...): choose another name");
     }
     if (experiment->param(decl.name) || std::any_of(reader.params.begin(), reader.params.end(),
                                                     [&](const ParamDecl& p) { return p.name == decl.name; }))

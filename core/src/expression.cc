@@ -57,6 +57,20 @@ double run_parser(const std::string& text,
 double evaluate_number(const std::string& text) {
   double value = 0.0;
   if (parse_plain_number(text, value)) return value;
+  {
+    // a literal beyond a double's range (1e400): say so, not "unexpected token"
+    const char* begin = text.c_str();
+    while (*begin == ' ' || *begin == '\t') ++begin;
+    char* end = nullptr;
+    errno = 0;
+    const double x = std::strtod(begin, &end);
+    while (end && (*end == ' ' || *end == '\t')) ++end;
+    if (end != begin && end && *end == '\0' && errno == ERANGE) {
+      if (std::isinf(x))
+        throw Error("bad number '" + shown(text) + "': beyond the range of a double (at most about 1.8e308)");
+      return x;  // below the smallest double: as close as it gets (0 or a denormal)
+    }
+  }
   if (text.find_first_not_of(" \t") == std::string::npos)
     throw Error("bad number '': empty value");
   return run_parser(text, nullptr);

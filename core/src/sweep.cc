@@ -314,6 +314,13 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
     last[o.variable] = format_number(o.values.back());
     load_experiment(o.experiment_file, last, registry);
   }
+  // the table's first column is the swept parameter: a <Column> of that
+  // name would be a second one
+  for (const TableColumn& col : experiment->table)
+    if (col.name == o.variable)
+      throw Error(o.experiment_file.string() + ":" + std::to_string(col.line) + ": <Column>: attribute 'name': '" +
+                  col.name + "' is the swept parameter, the table's first column already: name this column "
+                  "otherwise");
   SweepPlan plan;
   plan.o = &o;
   plan.label = label;

@@ -542,6 +542,24 @@ TEST(Sweep, AnEditedExperimentDoesNotResumeItsOldPoints) {
 
 // Without a <SweepTable> the table has every quantity at the end of the
 // last step, each with its own unit (run.json's quantity_units)
+// A <Column> named as the swept parameter would be the table's second
+// column of that name: refused, naming the file, the line and the Column,
+// before any folder is made
+TEST(Sweep, AColumnNamedAsTheSweptParameterIsRefused) {
+  TempDir dir("column_variable");
+  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
+  const std::string key = "<Column name=\"fiber_strain\"";
+  const auto at = xml.find(key);
+  ASSERT_NE(at, std::string::npos);
+  xml.replace(at, key.size(), "<Column name=\"strain\"");
+  const fs::path file = dir / "fiber.xml";
+  test::write_text(file, xml);
+  std::string out;
+  EXPECT_EQ(sweep_two_points(file, dir / "s", &out), 2) << out;
+  EXPECT_NE(out.find(":54: <Column>: attribute 'name': 'strain' is the swept parameter"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "s"));
+}
+
 TEST(Sweep, TheDefaultTableHasTheQuantitiesUnits) {
   TempDir dir("default_table");
   std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));

@@ -130,6 +130,36 @@ TEST(XmlErrors, BadNumber) {
                      {5, "BondSpring", "young_modulus", {"'abc'"}});
 }
 
+// a number beyond a double's range says so (not muparser's "unexpected
+// token"); one below the smallest double is as near as it gets
+TEST(XmlErrors, ANumberBeyondTheRangeOfADoubleSaysSo) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="1e400"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "BondSpring", "young_modulus", {"'1e400'", "beyond the range of a double"}});
+  EXPECT_EQ(evaluate_number("1e-400"), 0.0);
+}
+
+// a Param may not take the name of the expressions' constant pi (it was
+// refused later, at an unrelated line, as muparser's "Name conflict")
+TEST(XmlErrors, AParamNamedAfterAConstantIsRefused) {
+  expect_input_error(R"(<Experiment format="1">
+  <Param name="pi" value="1"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {2, "Param", "name", {"'pi' is a constant of the expressions"}});
+}
+
 // if="expression" on any plugin element: 0 leaves it out (a comment in the
 // document as run says so), anything else keeps it; a bad one is refused
 TEST(XmlErrors, AnIfOfZeroLeavesAPluginElementOut) {
