@@ -34,7 +34,10 @@ std::map<std::string, std::string> parse_sets(const std::vector<std::string>& se
   std::map<std::string, std::string> out;
   for (const auto& s : sets) {
     auto [name, value] = parse_assignment(s);
-    out[name] = value;
+    const auto [it, added] = out.emplace(name, value);
+    // the same parameter twice: which one was meant is not for us to guess
+    if (!added && it->second != value)
+      throw Error("--set " + name + " is given twice, as " + it->second + " and as " + value + ": give it once");
   }
   return out;
 }

@@ -569,6 +569,8 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     reader.fail(root_line, "Experiment", "name",
                 "must be a plain name (no '/'): it names the run folders, got '" + experiment->name + "'");
   experiment->out_dir = root_values["out_dir"].text;
+  if (root_values["check_every"].integer > 1000000000)
+    reader.fail(root_line, "Experiment", "check_every", "at most 1e9, got '" + root_values["check_every"].text + "'");
   experiment->check_every = static_cast<int>(root_values["check_every"].integer);
   experiment->mass_scaling_time_step = root_values["mass_scaling"].real;
   if (experiment->mass_scaling_time_step < 0) reader.fail(root_line, "Experiment", "mass_scaling", "must be >= 0");
@@ -792,6 +794,8 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         if (!(step.damping >= 0))
           reader.fail(line, "Step", "damping", "must be >= 0, got '" + v["damping"].text + "'");
         step.solver = v["solver"].text;
+        if (v["load_levels"].integer > 1000000000)
+          reader.fail(line, "Step", "load_levels", "at most 1e9, got '" + v["load_levels"].text + "'");
         step.load_levels = static_cast<int>(v["load_levels"].integer);
         if (step.load_levels < 1) reader.fail(line, "Step", "load_levels", "must be >= 1");
         step.force_tolerance = v["force_tolerance"].real;

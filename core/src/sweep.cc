@@ -44,7 +44,8 @@ void parse_vary(const std::string& text, std::string& variable, std::vector<doub
     try {
       return evaluate_number(t);
     } catch (const Error& e) {
-      throw Error(option + " " + text + ": " + e.what());
+      throw Error(option + " " + text + ": " + e.what() + " (" + option +
+                  " takes numbers: a text parameter, e.g. solver, is run one value at a time)");
     }
   };
   if (spec.find(':') != std::string::npos) {

@@ -145,6 +145,37 @@ TEST(XmlErrors, ANumberBeyondTheRangeOfADoubleSaysSo) {
   EXPECT_EQ(evaluate_number("1e-400"), 0.0);
 }
 
+// --set of one parameter twice with two values is refused (which one was
+// meant?), before anything is written; the same value twice is harmless
+TEST(XmlErrors, ASetGivenTwiceWithTwoValuesIsRefused) {
+  test::TempDir tmp("settwice");
+  test::write_text(tmp / "e.xml", R"(<Experiment format="1">
+  <Param name="levels" value="2"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="0.002" solver="relax" load_levels="${levels}"/>
+</Experiment>
+)");
+  std::string out;
+  const std::string run = "run '" + (tmp / "e.xml").string() + "' --quiet --out '" + (tmp / "r").string() + "'";
+  EXPECT_EQ(test::run_myodem(run + " --set levels=3 --set levels=4", &out), 2) << out;
+  EXPECT_NE(out.find("--set levels is given twice, as 3 and as 4"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(tmp / "r"));
+  EXPECT_EQ(test::run_myodem(run + " --set levels=3 --set levels=3", &out), 0) << out;
+  // a whole number too large for the count of levels says so
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="0.002" solver="relax" load_levels="1e12"/>
+</Experiment>
+)",
+                     {6, "Step", "load_levels", {"at most 1e9, got '1e12'"}});
+}
+
 // a Param may not take the name of the expressions' constant pi (it was
 // refused later, at an unrelated line, as muparser's "Name conflict")
 TEST(XmlErrors, AParamNamedAfterAConstantIsRefused) {
