@@ -1,6 +1,8 @@
 // gnuplot driver.
 #include "plot.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 
@@ -51,12 +53,34 @@ void write_png_plot(const fs::path& png, const PlotSpecPng& plot) {
         gp << format_number(series.x[k]) << ' ' << format_number(series.y[k]) << '\n';
       gp << "EOD\n";
     }
+    // a series without a finite point (a sweep none of whose points
+    // completed yet) keeps its key but is drawn as NaN: gnuplot would warn
+    // "no valid points" for its data; with no point at all the ranges are
+    // set from the x values and the plot says so
+    auto has_points = [](const PlotSeries& series) {
+      for (std::size_t k = 0; k < series.x.size() && k < series.y.size(); ++k)
+        if (std::isfinite(series.x[k]) && std::isfinite(series.y[k])) return true;
+      return false;
+    };
+    bool any_points = false;
+    double x_lo = INFINITY, x_hi = -INFINITY;
+    for (const auto& series : plot.series) {
+      any_points = any_points || has_points(series);
+      for (double x : series.x)
+        if (std::isfinite(x)) x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x);
+    }
+    if (!any_points) {
+      if (!(x_lo <= x_hi)) x_lo = 0, x_hi = 1;
+      if (x_lo == x_hi) x_lo -= 1, x_hi += 1;
+      gp << "set xrange [" << format_number(x_lo) << ":" << format_number(x_hi) << "]\nset yrange [0:1]\n";
+      gp << "set label 1 'no completed points yet' at graph 0.5, graph 0.5 center\n";
+    }
     gp << "plot ";
     for (std::size_t s = 0; s < plot.series.size(); ++s) {
       const auto& series = plot.series[s];
-      gp << (s ? ", \\\n     " : "") << "$series" << s << " using 1:2 with "
-         << (series.points ? "linespoints pt 7 ps 0.6 lw 1.5" : "lines dt 2 lw 2 lc rgb 'black'") << " title "
-         << quote(series.label);
+      gp << (s ? ", \\\n     " : "") << (has_points(series) ? "$series" + std::to_string(s) + " using 1:2" : "NaN")
+         << " with " << (series.points ? "linespoints pt 7 ps 0.6 lw 1.5" : "lines dt 2 lw 2 lc rgb 'black'")
+         << " title " << quote(has_points(series) ? series.label : series.label + " (no points)");
     }
     gp << "\n";
     if (!gp) throw Error(script.string() + ": cannot write");

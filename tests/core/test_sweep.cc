@@ -560,6 +560,26 @@ TEST(Sweep, AColumnNamedAsTheSweptParameterIsRefused) {
   EXPECT_FALSE(fs::exists(dir / "s"));
 }
 
+// A sweep none of whose points completed still writes its plots, each
+// curve in the key marked "(no points)", without gnuplot's "no valid
+// points" warnings on the console
+TEST(Sweep, APlotWithoutPointsIsDrawnQuietly) {
+  TempDir dir("no_points");
+  std::string out;
+  // (every point fails its equilibrium guard)
+  EXPECT_EQ(run_myodem("sweep " + kFiber +
+                           " --vary strain=0.05,0.1 --set stretch_duration=0.001 --set settle=0.0005 --set "
+                           "ramp_duration=0.001 --set max_residual_force=1e-30 --out '" +
+                           (dir / "s").string() + "'",
+                       &out),
+            1)
+      << out;
+  EXPECT_EQ(out.find("warning"), std::string::npos) << out;
+  EXPECT_TRUE(fs::exists(dir / "s" / "force_length.png")) << out;
+  const std::string script = test::read_text(dir / "s" / "force_length.gp");
+  EXPECT_NE(script.find("(no points)"), std::string::npos) << script;
+}
+
 TEST(Sweep, TheDefaultTableHasTheQuantitiesUnits) {
   TempDir dir("default_table");
   std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
