@@ -226,6 +226,9 @@ int main(int argc, char** argv) {
       if (std::none_of(steps.begin(), steps.end(), [](const StepSpec& st) { return st.timed; }))
         throw Error("--initial-state: " + run_file + " has no time step to start from it");
       std::error_code ec;
+      if (fs::is_directory(run_initial_state, ec))
+        throw Error("--initial-state " + run_initial_state +
+                    ": a folder, not a state file (a run folder holds state-<step>.bin, written with --save-state)");
       if (!fs::is_regular_file(run_initial_state, ec))
         throw Error("--initial-state " + run_initial_state + ": no such file");
       check_state_file_header(run_initial_state);

@@ -569,6 +569,8 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     reader.fail(root_line, "Experiment", "name",
                 "must be a plain name (no '/'): it names the run folders, got '" + experiment->name + "'");
   experiment->out_dir = root_values["out_dir"].text;
+  if (experiment->out_dir.empty())
+    reader.fail(root_line, "Experiment", "out_dir", "must not be empty (leave it out for the default, runs)");
   if (root_values["check_every"].integer > 1000000000)
     reader.fail(root_line, "Experiment", "check_every", "at most 1e9, got '" + root_values["check_every"].text + "'");
   experiment->check_every = static_cast<int>(root_values["check_every"].integer);

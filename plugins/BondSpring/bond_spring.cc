@@ -124,7 +124,9 @@ class BondSpring final : public myodem::Plugin {
     if (!model.has_bond_family(config_.family) ||
         model.find_bond_family(config_.family).size() == 0)
       throw myodem::Error("BondSpring: bond family '" + config_.family +
-                          "' has no bonds");
+                          "' has no bonds in the model as built (a builder makes a family's bonds only where "
+                          "its elements have such neighbours, e.g. no ECM between fibers with a single fiber): "
+                          "build a model that has them, or leave this BondSpring out (if=\"0\")");
     const myodem::BondFamily& family = model.find_bond_family(config_.family);
     const myodem::State& s = model.state();
 

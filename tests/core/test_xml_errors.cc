@@ -176,6 +176,37 @@ TEST(XmlErrors, ASetGivenTwiceWithTwoValuesIsRefused) {
                      {6, "Step", "load_levels", {"at most 1e9, got '1e12'"}});
 }
 
+// an empty out_dir, and a folder given as --initial-state, are refused
+// with what is wrong (were "cannot create folder: Invalid argument" naming
+// no file, and "no such file")
+TEST(XmlErrors, AnEmptyOutDirAndAFolderAsInitialStateAreRefused) {
+  test::TempDir tmp("outdir_empty");
+  test::write_text(tmp / "e.xml", R"(<Experiment format="1" out_dir="">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)");
+  try {
+    load_experiment(tmp / "e.xml", {}, test::registry());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("e.xml:1: <Experiment>: attribute 'out_dir': must not be empty"),
+              std::string::npos)
+        << e.what();
+  }
+  std::string out;
+  EXPECT_EQ(test::run_myodem("run '" + test::scenario("single_fiber_isometric.xml").string() + "' --initial-state '" +
+                                 tmp.path().string() + "' --out '" + (tmp / "r").string() + "'",
+                             &out),
+            2)
+      << out;
+  EXPECT_NE(out.find(": a folder, not a state file"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(tmp / "r"));
+}
+
 // a Param may not take the name of the expressions' constant pi (it was
 // refused later, at an unrelated line, as muparser's "Name conflict")
 TEST(XmlErrors, AParamNamedAfterAConstantIsRefused) {
