@@ -215,7 +215,7 @@ struct Reader {
     const auto it = from_set_of.find({line, attribute});
     if (attribute.empty() || it == from_set_of.end() || it->second.empty()) return "";
     std::string note;
-    for (const auto& s : it->second) note += (note.empty() ? "--set " : ", --set ") + s;
+    for (const auto& s : it->second) note += (note.empty() ? "" : ", ") + s;
     return " (from " + note + ")";
   }
 
@@ -535,7 +535,11 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                     ": " + e.detail());
       }
       decl.overridden = true;
-      decl.from_set = {decl.name + "=" + it->second};
+      // how the command line gave it: "--set name=value", or as the caller
+      // names it (a sweep's point: "--vary name=... (the point name=value)")
+      decl.from_set = {options.count(decl.name) ? options.at(decl.name) + " (the point " + decl.name + "=" +
+                                                      it->second + ")"
+                                                : "--set " + decl.name + "=" + it->second};
       set_attribute_text(n, "value", decl.value);
     } else {
       decl.from_set = reader.from_set_of[{decl.line, "value"}];

@@ -309,11 +309,13 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   // validate the experiment at its first and last values before starting anything
   auto first = o.overrides;
   first[o.variable] = format_number(o.values.front());
-  auto experiment = load_experiment(o.experiment_file, first, registry);
+  // an error in a swept value names --vary, not --set
+  const std::map<std::string, std::string> options = {{o.variable, "--vary " + o.variable + "=..."}};
+  auto experiment = load_experiment(o.experiment_file, first, registry, options);
   if (o.values.size() > 1) {
     auto last = o.overrides;
     last[o.variable] = format_number(o.values.back());
-    load_experiment(o.experiment_file, last, registry);
+    load_experiment(o.experiment_file, last, registry, options);
   }
   // the table's first column is the swept parameter: a <Column> of that
   // name would be a second one

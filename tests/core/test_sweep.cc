@@ -580,6 +580,16 @@ TEST(Sweep, APlotWithoutPointsIsDrawnQuietly) {
   EXPECT_NE(script.find("(no points)"), std::string::npos) << script;
 }
 
+// A swept value the experiment refuses is named as --vary's, not as a --set
+TEST(Sweep, ABadSweptValueIsNamedAsTheVarysPoint) {
+  TempDir dir("bad_vary");
+  std::string out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=-2,0.1 --out '" + (dir / "s").string() + "'", &out), 2)
+      << out;
+  EXPECT_NE(out.find("got '-2' (from --vary strain=-2,0.1 (the point strain=-2))"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "s"));
+}
+
 TEST(Sweep, TheDefaultTableHasTheQuantitiesUnits) {
   TempDir dir("default_table");
   std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
