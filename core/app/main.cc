@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -125,6 +126,17 @@ int main(int argc, char** argv) {
 
   try {
     app.parse(argc, argv);
+  } catch (const CLI::RequiredError& e) {
+    // `myodem foo`: CLI11 says only that a subcommand is required
+    std::vector<std::string> names;
+    for (const auto* sub : app.get_subcommands({})) names.push_back(sub->get_name());
+    if (argc > 1 && argv[1][0] != '-' && std::find(names.begin(), names.end(), argv[1]) == names.end()) {
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      std::fprintf(stderr, "myodem: unknown command '%s' (the commands: %s; myodem --help)\n", argv[1], list.c_str());
+      return kBadInput;
+    }
+    return app.exit(e) == 0 ? kOk : kBadInput;
   } catch (const CLI::ParseError& e) {
     // CLI11 prints the message (or the help); a usage error is bad input,
     // exit 2 as documented, not CLI11's own codes

@@ -51,6 +51,11 @@ TEST(Cli, UsageErrorsExitWithBadInput) {
     EXPECT_EQ(test::run_myodem(args, &output), 2) << output;
     EXPECT_FALSE(output.empty());
   }
+  // an unknown command is named, with the commands there are
+  EXPECT_EQ(test::run_myodem("frobnicate", &output), 2) << output;
+  EXPECT_NE(output.find("unknown command 'frobnicate' (the commands: run, sweep"), std::string::npos) << output;
+  EXPECT_EQ(test::run_myodem("run", &output), 2) << output;
+  EXPECT_EQ(output.find("unknown command"), std::string::npos) << output;
   EXPECT_EQ(test::run_myodem("--help", &output), 0) << output;
   EXPECT_EQ(test::run_myodem("run --help", &output), 0) << output;
   EXPECT_NE(output.find("Usage:"), std::string::npos) << output;
