@@ -462,7 +462,8 @@ void run_points(std::vector<SweepPlan>& plans, int jobs, bool terminal) {
     const double eta = finished ? wall / finished * (to_run - finished) : NAN;
     std::printf("%s[%zu/%zu points] %d failed, %zu running, elapsed %s, ETA %s%s", terminal ? "\r" : "",
                 finished + skipped, total, failed, running.size(), Progress::format_duration(wall).c_str(),
-                final_line ? "done" : Progress::format_duration(eta).c_str(),
+                final_line ? (finished + skipped < total ? "-, stopped" : "done")
+                           : Progress::format_duration(eta).c_str(),
                 terminal ? (final_line ? "\033[K\n" : "\033[K") : "\n");
     std::fflush(stdout);
   };

@@ -430,6 +430,9 @@ TEST(Sweep, ASignalStopsThePointsAndKeepsTheTable) {
   EXPECT_EQ(WEXITSTATUS(status), 128 + 15) << test::read_text(dir / "log");
   const std::string log = test::read_text(dir / "log");
   EXPECT_NE(log.find("interrupted by SIGTERM"), std::string::npos) << log;
+  // the last progress line says the sweep stopped, not that it is done
+  EXPECT_NE(log.find("ETA -, stopped"), std::string::npos) << log;
+  EXPECT_EQ(log.find("ETA done"), std::string::npos) << log;
   auto rows = read_sweep_table(dir / "s" / "table.csv");
   ASSERT_EQ(rows.size(), 4u) << log;
   int interrupted = 0;
