@@ -280,7 +280,8 @@ bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted
       std::string list;
       auto option = [](const nlohmann::ordered_json& j, const std::string& name) {
         const auto it = j.is_object() ? j.find(name) : j.end();
-        return it == j.end() ? std::string("(not set)") : "--set " + name + "=" + it->get<std::string>();
+        return it == j.end() ? std::string("(not set)")
+                             : "--set " + name + "=" + (it->is_string() ? it->get<std::string>() : it->dump());
       };
       std::set<std::string> names;
       if (h.is_object())
