@@ -364,6 +364,11 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
                   "); nothing was touched. Use --out for a new folder, or --force to start this one again "
                   "(which deletes its points)");
   } else if (fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec)) {
+    // a family of curves' folder (family.json) is not replaced by a sweep's --force either
+    if (fs::exists(result.folder / "family.json", ec))
+      throw Error(result.folder.string() + ": holds a family of curves (family.json), not a sweep; nothing was "
+                  "touched (the family's own command resumes or, with --force, replaces it; or choose another "
+                  "--out)");
     if (!o.force)
       throw Error(result.folder.string() + ": exists and is not a sweep folder; nothing was touched (choose another --out)");
   }

@@ -206,6 +206,16 @@ TEST(Sweep, AFamilyOfCurvesRunsOneSweepPerValueTabulatesAndPlotsThem) {
   ASSERT_EQ(run_myodem(plain, &out), 0) << out;
   EXPECT_EQ(run_myodem(plain + " --by alpha_max=0.5,1", &out), 2) << out;
   EXPECT_NE(out.find("is not a family of curves"), std::string::npos) << out;
+  // nor a family's a plain sweep's, with or without --force
+  for (const std::string force : {"", " --force"}) {
+    EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0" + kRelax + " --out '" + f.string() + "'" + force, &out),
+              2)
+        << out;
+    EXPECT_NE(out.find(": holds a family of curves (family.json), not a sweep; nothing was touched"),
+              std::string::npos)
+        << out;
+    EXPECT_EQ(fs::last_write_time(point), written);
+  }
   // the second curve's folder holding another sweep: refused before the
   // first curve's folder is touched
   const fs::path first_manifest = f / "alpha_max=0.5" / "sweep.json";
