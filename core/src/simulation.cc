@@ -785,14 +785,12 @@ void Simulation::run_newton(const StepSpec& step, const PhaseLists& lists, StepR
             bool added = false;
             guarded(record_.plugin_seconds[lists.force_rows[f]].where,
                     [&] { added = p->add_tangent(context_, assembler); });
-            if (!added && !warned_no_tangent_) {
-              warned_no_tangent_ = true;
-              if (options_.progress)
-                std::fprintf(options_.progress,
-                             "warning: a force plugin of step '%s' gives no tangent stiffness (add_tangent); "
-                             "solver newton treats its force as constant\n",
-                             step.label.c_str());
-            }
+            if (!added && warned_no_tangent_.insert(p).second && options_.progress)
+              // "file:line: <Element>: " names the plugin
+              std::fprintf(options_.progress,
+                           "warning: %sgives no tangent stiffness (add_tangent) in step '%s': solver newton "
+                           "treats its force as constant\n",
+                           record_.plugin_seconds[lists.force_rows[f]].where.c_str(), step.label.c_str());
           }
           const auto& correction = assembler.rhs_correction();
           for (std::size_t k = 0; k < free_elements.size(); ++k) {

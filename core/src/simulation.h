@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <memory>
 #include <string>
 #include <vector>
@@ -199,7 +200,7 @@ class Simulation {
   RunRecord record_;
   Progress progress_;
   bool mass_scaled_ = false;
-  bool warned_no_tangent_ = false;
+  std::set<const Plugin*> warned_no_tangent_;  // the force plugins already warned of (no tangent)
 };
 
 // Writes run.json (nlohmann::json).

@@ -203,6 +203,29 @@ std::string constant_force_experiment(const std::string& plugin_path) {
 )";
 }
 
+// solver="newton" with a force plugin that gives no tangent (ConstantForce,
+// a dead load that does not override add_tangent): the warning names the
+// plugin (file, line, element), once
+TEST(PluginLoading, TheNoTangentWarningNamesThePlugin) {
+  const fs::path folder = kRoot / "good";
+  test::TempDir tmp("notangent");
+  std::string xml = constant_force_experiment(folder.string());
+  const std::string step = "<Step label=\"hold\" duration=\"0.002\"/>";
+  ASSERT_NE(xml.find(step), std::string::npos);
+  xml.replace(xml.find(step), step.size(), "<Step label=\"hold\" duration=\"0.002\" solver=\"newton\" load_levels=\"2\"/>");
+  // on the free fiber elements, so that Newton has something to solve
+  const std::string on_top = "<ConstantForce set=\"tendon_top\"";
+  ASSERT_NE(xml.find(on_top), std::string::npos);
+  xml.replace(xml.find(on_top), on_top.size(), "<ConstantForce set=\"fiber\"");
+  test::write_text(tmp / "e.xml", xml);
+  std::string output;
+  EXPECT_EQ(test::run_myodem("run " + quoted(tmp / "e.xml") + " --out " + quoted(tmp / "run"), &output), 0) << output;
+  const std::string warning = "e.xml:7: <ConstantForce>: gives no tangent stiffness (add_tangent) in step 'hold'";
+  const auto at = output.find(warning);
+  EXPECT_NE(at, std::string::npos) << output;
+  EXPECT_EQ(output.find(warning, at + 1), std::string::npos) << "warned more than once: " << output;
+}
+
 TEST(PluginLoading, ExperimentPluginPathLoadsAGoodPlugin) {
   const fs::path folder = kRoot / "good";
   ASSERT_TRUE(fs::exists(folder / "ConstantForce.so"));
