@@ -455,7 +455,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                                             const std::map<std::string, std::string>& overrides,
                                             PluginRegistry& registry,
                                             const std::map<std::string, std::string>& options) {
-  Reader reader{file.string(), registry, {}, {}};
+  Reader reader{file.string(), registry, {}, {}, {}};
   std::error_code ec;
   if (fs::is_directory(file, ec)) throw Error(file.string() + ": is a folder, not an experiment file");
   if (!fs::is_regular_file(file, ec)) throw Error(file.string() + ": no such experiment file");
@@ -506,7 +506,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     if (node_name(n) != "Param") continue;
     auto values = reader.read_attributes(n, param_el->attributes, reader.params);
     ParamDecl decl{values["name"].text, values["value"].text, values["unit"].text, values["doc"].text,
-                   static_cast<int>(xmlGetLineNo(n)), false};
+                   static_cast<int>(xmlGetLineNo(n)), false, {}};
     {
       // written ${name} in attributes and used as a variable in the table's
       // expressions: an identifier
