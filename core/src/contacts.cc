@@ -218,21 +218,18 @@ void OdeContacts::update(const Model& model, int threads) {
   const double* pz = s.pz.data();
   const bool everyone = members_.size() == s.size();
   // the largest squared move of the members among elements [begin, end)
+  auto moved2 = [&](std::size_t i) {  // squared move of element i since the last refresh
+    const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
+    return dx * dx + dy * dy + dz * dz;
+  };
   auto worst_in = [&](std::size_t begin, std::size_t end) {
     double worst = 0.0;
     if (everyone) {
-      for (std::size_t i = begin; i < end; ++i) {
-        const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
-        worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-      }
+      for (std::size_t i = begin; i < end; ++i) worst = std::max(worst, moved2(i));
     } else {  // members_ is sorted
       const auto first = std::lower_bound(members_.begin(), members_.end(), static_cast<Index>(begin));
       const auto last = std::lower_bound(first, members_.end(), static_cast<Index>(end));
-      for (auto it = first; it != last; ++it) {
-        const Index i = *it;
-        const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
-        worst = std::max(worst, dx * dx + dy * dy + dz * dz);
-      }
+      for (auto it = first; it != last; ++it) worst = std::max(worst, moved2(static_cast<std::size_t>(*it)));
     }
     return worst;
   };

@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -225,23 +224,6 @@ struct Reader {
     return names;
   }
 
-  // true if `value` is a number written as more than a plain unsigned
-  // literal: an expression ("0.5+0.5", "3*1e3", "-1")
-  static bool is_expression(const std::string& value) {
-    std::size_t begin = value.find_first_not_of(" \t"), end = value.find_last_not_of(" \t");
-    if (begin == std::string::npos) return false;
-    const std::string v = value.substr(begin, end - begin + 1);
-    char* stop = nullptr;
-    std::strtod(v.c_str(), &stop);
-    if (stop == v.c_str() + v.size() && v[0] != '-' && v[0] != '+') return false;  // a plain literal
-    try {
-      evaluate_number(v);
-      return true;
-    } catch (const Error&) {
-      return false;  // text
-    }
-  }
-
   // ${name} -> value of the Param
   std::string substitute(const std::string& text, int line, const std::string& element,
                          const std::string& attribute,
@@ -278,7 +260,7 @@ struct Reader {
       // not 0.5+0.25. A plain number, a whole attribute and a text value
       // ("relax", "single-fiber") go in as they are.
       const bool whole = open == 0 && close + 1 == text.size();
-      out += whole || !is_expression(decl->value) ? decl->value : "(" + decl->value + ")";
+      out += whole || !is_compound_number(decl->value) ? decl->value : "(" + decl->value + ")";
       auto& from = from_set_of[{line, attribute}];
       for (const auto& s : decl->from_set)
         if (std::find(from.begin(), from.end(), s) == from.end()) from.push_back(s);

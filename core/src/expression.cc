@@ -14,16 +14,25 @@
 namespace myodem {
 
 namespace {
-bool parse_plain_number(const std::string& text, double& value) {
+// A number written as one literal, with blanks around it at most: kNumber
+// (value set; below the smallest double it is as near as it gets, 0 or a
+// denormal), kOverflow (beyond a double's range, 1e400), or kNone (not a
+// lone literal: an expression, text, or "inf"/"nan", left to muparser).
+enum class Literal { kNone, kNumber, kOverflow };
+
+Literal parse_literal(const std::string& text, double& value) {
   const char* begin = text.c_str();
   while (*begin == ' ' || *begin == '\t') ++begin;
-  if (*begin == '\0') return false;
+  if (*begin == '\0') return Literal::kNone;
   char* end = nullptr;
   errno = 0;
   value = std::strtod(begin, &end);
-  if (errno == ERANGE || end == begin) return false;
+  if (end == begin) return Literal::kNone;
+  const bool out_of_range = errno == ERANGE;
   while (*end == ' ' || *end == '\t') ++end;
-  return *end == '\0' && std::isfinite(value);
+  if (*end != '\0') return Literal::kNone;
+  if (out_of_range && std::isinf(value)) return Literal::kOverflow;
+  return std::isfinite(value) ? Literal::kNumber : Literal::kNone;
 }
 
 // the text as quoted in a message: a long one cut to its start
@@ -56,24 +65,30 @@ double run_parser(const std::string& text,
 
 double evaluate_number(const std::string& text) {
   double value = 0.0;
-  if (parse_plain_number(text, value)) return value;
-  {
-    // a literal beyond a double's range (1e400): say so, not "unexpected token"
-    const char* begin = text.c_str();
-    while (*begin == ' ' || *begin == '\t') ++begin;
-    char* end = nullptr;
-    errno = 0;
-    const double x = std::strtod(begin, &end);
-    while (end && (*end == ' ' || *end == '\t')) ++end;
-    if (end != begin && end && *end == '\0' && errno == ERANGE) {
-      if (std::isinf(x))
-        throw Error("bad number '" + shown(text) + "': beyond the range of a double (at most about 1.8e308)");
-      return x;  // below the smallest double: as close as it gets (0 or a denormal)
-    }
+  switch (parse_literal(text, value)) {
+    case Literal::kNumber:
+      return value;
+    case Literal::kOverflow:  // say so, not muparser's "unexpected token"
+      throw Error("bad number '" + shown(text) + "': beyond the range of a double (at most about 1.8e308)");
+    case Literal::kNone:
+      break;
   }
   if (text.find_first_not_of(" \t") == std::string::npos)
     throw Error("bad number '': empty value");
   return run_parser(text, nullptr);
+}
+
+bool is_compound_number(const std::string& text) {
+  double value = 0.0;
+  const auto first = text.find_first_not_of(" \t");
+  if (first == std::string::npos) return false;
+  if (parse_literal(text, value) == Literal::kNumber && text[first] != '-' && text[first] != '+') return false;
+  try {
+    evaluate_number(text);
+    return true;
+  } catch (const Error&) {
+    return false;  // text, or not a number at all
+  }
 }
 
 double evaluate_expression(const std::string& text,

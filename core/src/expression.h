@@ -11,6 +11,13 @@ namespace myodem {
 // "0.56*134e-3", "pi/9"). Throws Error("bad number 'text': why").
 double evaluate_number(const std::string& text);
 
+// True if `text` is a number written as more than a plain unsigned literal:
+// an expression ("0.5+0.5", "3*1e3") or a signed one ("-1"), which
+// evaluate_number takes; false for a plain literal ("1e-3") and for text
+// that is not a number ("relax"). ${} substitution puts such a value
+// within parentheses inside a larger attribute.
+bool is_compound_number(const std::string& text);
+
 // An expression of named variables (sweep table columns, plot references).
 // `finite_only` false: an infinite or NaN result is returned, not an Error
 // (a table cell such as F_active / F_passive at 0 strain).

@@ -663,10 +663,12 @@ void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
   // the integrator's split (same threads, same static ranges): each thread
   // clears the force lines its core read in the last integration, rather
   // than one core fetching the other's half (on the 40,000-element lattice,
-  // 2 threads: 8-10 us instead of 17-18 us a step; bench/README.md)
-  clear_forces(model_.state(), context_.threads_for(model_.element_count()));
+  // 2 threads: 8-10 us instead of 17-18 us a step; bench/README.md); the
+  // contact check too
+  const int element_threads = context_.threads_for(model_.element_count());
+  clear_forces(model_.state(), element_threads);
   timer.lap(HostPhase::kClearForces);
-  contacts_.update(model_, context_.threads_for(model_.element_count()));
+  contacts_.update(model_, element_threads);
   timer.lap(HostPhase::kContacts);
   timer.call(lists.pre, lists.pre_rows, context_, &Plugin::pre_force);
   timer.lap(HostPhase::kPreForce);
