@@ -97,6 +97,7 @@ std::string describe_plugin(const PluginDescriptor& d) {
   out << "library: " << d.library << "\nphases:";
   for (Phase p : {kBuild, kBeginStep, kPreForce, kForce, kPostForce, kEndOfStep})
     if (d.phases & p) out << ' ' << phase_name(p);
+  if (d.phases == 0) out << " none (runs in init and finish only)";
   out << "\n\n";
   if (!d.doc.empty()) out << d.doc << "\n\n";
   out << "parameters:\n";

@@ -174,7 +174,7 @@ myodem::PluginDescriptor descriptor() {
       "displacement of the set along the axis since the pull began. A "
       "constant force adds no stiffness: the automatic time step is "
       "unchanged. The example plugin of docs/writing_a_plugin.md.";
-  d.phases = myodem::kForce;
+  d.phases = myodem::phases_of<ConstantPull>();
   d.params = {
       // an empty default makes it required
       myodem::set_param("set", "",

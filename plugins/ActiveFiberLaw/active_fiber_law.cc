@@ -246,7 +246,7 @@ myodem::PluginDescriptor descriptor() {
       "Springs of one fiber are in series, so fmax is the fiber's peak force. "
       "alpha is a constant or the name of a published quantity, typically an "
       "AlphaRamp, read once per step.";
-  d.phases = myodem::kForce;
+  d.phases = myodem::phases_of<ActiveFiberLaw>();
   d.params = {
       myodem::family_param("family", "fiber",
                            "bond family of the fiber springs"),

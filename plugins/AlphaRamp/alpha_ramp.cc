@@ -70,7 +70,7 @@ myodem::PluginDescriptor descriptor() {
       "alpha_max after (Roux et al., equation 2, clamped). t is the time of "
       "the time loop. The value is computed at the beginning of each step; "
       "an ActiveFiberLaw reads it by name through its alpha parameter.";
-  d.phases = myodem::kBeginStep;
+  d.phases = myodem::phases_of<AlphaRamp>();
   d.params = {
       myodem::string_param("name", "alpha", "name of the published quantity"),
       myodem::real_param("alpha_max", "1", "1",

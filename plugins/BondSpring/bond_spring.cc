@@ -330,7 +330,7 @@ myodem::PluginDescriptor descriptor() {
       "a fraction of its critical damping. Publishes the family's elastic "
       "energy and largest strain, and adds the energy to the model's "
       "elastic_energy.";
-  d.phases = myodem::kForce;
+  d.phases = myodem::phases_of<BondSpring>();
   d.params = {
       myodem::family_param("family", "", "bond family the springs act on"),
       myodem::required_real("young_modulus", "Pa",

@@ -165,7 +165,7 @@ myodem::PluginDescriptor descriptor() {
       "ends around the tendons. Bond families: fiber, tendon, mtj, ecm, ecm_axial (ECM links within "
       "ecm_axial_angle of the fibers), epimysium, tendon_epimysium. Sets: tendon_bottom, tendon_top (the end "
       "layers), tendon, fibers, epimysium, mtj, fiber_<k>. Publishes mtc.length.";
-  d.phases = myodem::kBuild;
+  d.phases = myodem::phases_of<BuildEquivalentMTC>();
   d.params = {
       myodem::choice_param("shape", "parallelepiped", {"parallelepiped", "cylinder"},
                            "outer shape of the muscle: square oblique prism or circular cylinder"),

@@ -227,7 +227,7 @@ myodem::PluginDescriptor descriptor() {
       "publishes the fiber's length and strain. position_jitter displaces "
       "the interior fiber elements at random along the axis to seed the "
       "localisation of the descending limb.";
-  d.phases = myodem::kBuild;
+  d.phases = myodem::phases_of<BuildFiber>();
   d.params = {
       myodem::choice_param("axis", "z", {"x", "y", "z"}, "axis of the chain"),
       myodem::real_param("element_radius", "0.3e-3", "m",

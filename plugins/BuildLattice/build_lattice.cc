@@ -108,7 +108,7 @@ myodem::PluginDescriptor descriptor() {
       "renumber=\"morton\" numbers the elements along a Morton (Z-order) curve "
       "for memory locality; bonds are always sorted by their first element. "
       "Defines the sets 'bottom' (k = 0), 'top' (k = nz-1) and 'all'.";
-  d.phases = myodem::kBuild;
+  d.phases = myodem::phases_of<BuildLattice>();
   d.params = {
       myodem::int_param("nx", "25", "number of elements along x"),
       myodem::int_param("ny", "20", "number of elements along y"),

@@ -159,7 +159,7 @@ myodem::PluginDescriptor descriptor() {
       "tendon_bottom, tendon_top (the end rows, grips), tendon, fibers, epimysium, mtj, "
       "fiber_<k>; each fiber is registered bottom to top. Refuses an angle that leaves no "
       "fiber, a count that does not fit, a tendon wider than the muscle, too large elements.";
-  d.phases = myodem::kBuild;
+  d.phases = myodem::phases_of<BuildPennateMTC>();
   d.params = {
       myodem::int_param("fibers", "400", "number of muscle fibers, realised exactly (or refused)"),
       myodem::real_param("pennation_angle", "20", "deg", "angle of the fibers to the MTC axis z, in (0, 90)"),

@@ -153,7 +153,7 @@ myodem::PluginDescriptor descriptor() {
       "significant digits and every row is flushed, so a crash loses nothing "
       "and runs compare byte for byte. The file is created in the run folder "
       "and is never overwritten.";
-  d.phases = myodem::kEndOfStep;
+  d.phases = myodem::phases_of<ForceSensor>();
   d.params = {
       myodem::path_param("file", "force.csv",
                          "CSV file, relative to the run folder"),

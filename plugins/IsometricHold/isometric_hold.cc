@@ -265,7 +265,7 @@ myodem::PluginDescriptor descriptor() {
       "state: myodem run --initial-state). Before zeroing their forces it "
       "records the axial force it cancels on each set: the reaction, "
       "positive when a stretched specimen pulls the moving set back.";
-  d.phases = myodem::kPostForce;
+  d.phases = myodem::phases_of<IsometricHold>();
   d.params = {
       myodem::set_param("fixed", "", "set held still (e.g. tendon_bottom)"),
       myodem::set_param("moving", "", "set moved along the axis (e.g. tendon_top)"),

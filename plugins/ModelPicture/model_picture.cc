@@ -513,7 +513,7 @@ myodem::PluginDescriptor descriptor() {
       "<stem>_end.png). The data (.dat) and the gnuplot script (.gp) are "
       "written beside the PNG, so the picture can be redrawn or restyled. "
       "Needs gnuplot (Debian package gnuplot-nox). Nothing is overwritten.";
-  d.phases = 0;  // takes part in no per-step phase: draws in init and finish
+  d.phases = myodem::phases_of<ModelPicture>();  // none: draws in init and finish
   d.params = {
       myodem::path_param("file", "model.png", "PNG file, relative to the run folder"),
       myodem::choice_param("when", "start", {"start", "end", "both"},

@@ -140,7 +140,7 @@ myodem::PluginDescriptor descriptor() {
       "<name>.max_angle, computed when read (a ForceSensor samples them, "
       "nothing is done per time step), and <name>.initial_mean_angle, the "
       "mean in the model as built (State::x0). A model without fibers is an error.";
-  d.phases = myodem::kEndOfStep;
+  d.phases = myodem::phases_of<PennationSensor>();
   d.params = {
       myodem::string_param("name", "pennation", "prefix of the published quantities"),
       myodem::choice_param("axis", "z", {"x", "y", "z"}, "axis of the muscle-tendon complex"),

@@ -274,7 +274,7 @@ myodem::PluginDescriptor descriptor() {
       "contact.active_pairs (overlapping pairs at the last force evaluation), "
       "and adds its energy to elastic_energy. For the stable time step it counts "
       "12*stiffness per element (at most 12 equal spheres touch one sphere).";
-  d.phases = myodem::kForce;
+  d.phases = myodem::phases_of<SphereContact>();
   d.params = {
       myodem::real_param("stiffness", "1000", "N/m",
                          "normal contact stiffness: force per metre of overlap"),

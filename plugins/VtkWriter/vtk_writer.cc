@@ -541,7 +541,7 @@ myodem::PluginDescriptor descriptor() {
       "bond, with cell data bond_family and bond_strain. Field data name the "
       "ids (set:NAME, material:NAME, bond_family:NAME) and give TimeValue. "
       "The folder must be new or empty: nothing is overwritten.";
-  d.phases = myodem::kEndOfStep;
+  d.phases = myodem::phases_of<VtkWriter>();
   d.params = {
       myodem::int_param("every", "1000", "snapshot period in steps (>= 1)"),
       myodem::path_param("folder", "vtk",

@@ -454,5 +454,45 @@ TEST(PluginLoading, APluginRegisteredTwiceByOneLibrarySaysSo) {
   }
 }
 
+// phases_of<T>: the mask of the phase methods T overrides, itself or through
+// a class between it and Plugin; init, finish and the others do not count
+namespace phases {
+struct None : Plugin {
+  void init(Context&) override {}
+  void finish(Context&) override {}
+};
+struct Force : Plugin {
+  void force(Context&) override {}
+};
+struct BuildAndSensor : Plugin {
+  void build(Context&) override {}
+  void end_of_step(Context&) override {}
+};
+struct Middle : Plugin {
+  void begin_step(Context&) override {}
+};
+struct Leaf final : Middle {
+  void pre_force(Context&) override {}
+  void post_force(Context&) override {}
+};
+}  // namespace phases
+
+TEST(PluginLoading, PhasesOfAPluginClassAreTheMethodsItOverrides) {
+  static_assert(phases_of<phases::None>() == 0);
+  static_assert(phases_of<phases::Force>() == kForce);
+  static_assert(phases_of<phases::BuildAndSensor>() == (kBuild | kEndOfStep));
+  static_assert(phases_of<phases::Middle>() == kBeginStep);
+  static_assert(phases_of<phases::Leaf>() == (kBeginStep | kPreForce | kPostForce));
+  // the shipped plugins use it: a sensor that computes its quantities when
+  // they are read takes part in no phase, and `describe` says so
+  std::string output;
+  ASSERT_EQ(test::run_myodem("describe PennationSensor", &output), 0) << output;
+  EXPECT_TRUE(has(output, "\nphases: none (runs in init and finish only)\n")) << output;
+  ASSERT_EQ(test::run_myodem("describe BondSpring", &output), 0) << output;
+  EXPECT_TRUE(has(output, "\nphases: force\n")) << output;
+  ASSERT_EQ(test::run_myodem("describe ForceSensor", &output), 0) << output;
+  EXPECT_TRUE(has(output, "\nphases: end_of_step\n")) << output;
+}
+
 }  // namespace
 }  // namespace myodem

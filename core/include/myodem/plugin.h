@@ -251,6 +251,29 @@ class Plugin {
   virtual bool add_tangent(Context&, TangentStiffness&) { return false; }
 };
 
+// The phases whose methods a plugin class overrides (build, begin_step,
+// pre_force, force, post_force, end_of_step), for its descriptor:
+//   d.phases = myodem::phases_of<MyPlugin>();
+// so that an overridden phase method cannot be left out of the mask (it
+// would never be called) nor a phase declared that the class does not have.
+// The overrides must be public: a private one fails to compile here, naming
+// the method. init, finish and the other methods are called whatever the
+// mask.
+template <class T>
+constexpr PhaseMask phases_of() noexcept {
+  static_assert(std::is_base_of_v<Plugin, T>, "phases_of<T>: T must derive from myodem::Plugin");
+  PhaseMask mask = 0;
+  // &T::m names Plugin::m (of type void (Plugin::*)(Context&)) unless T or a
+  // class between it and Plugin declares its own m
+  if constexpr (!std::is_same_v<decltype(&T::build), decltype(&Plugin::build)>) mask |= kBuild;
+  if constexpr (!std::is_same_v<decltype(&T::begin_step), decltype(&Plugin::begin_step)>) mask |= kBeginStep;
+  if constexpr (!std::is_same_v<decltype(&T::pre_force), decltype(&Plugin::pre_force)>) mask |= kPreForce;
+  if constexpr (!std::is_same_v<decltype(&T::force), decltype(&Plugin::force)>) mask |= kForce;
+  if constexpr (!std::is_same_v<decltype(&T::post_force), decltype(&Plugin::post_force)>) mask |= kPostForce;
+  if constexpr (!std::is_same_v<decltype(&T::end_of_step), decltype(&Plugin::end_of_step)>) mask |= kEndOfStep;
+  return mask;
+}
+
 struct PluginDescriptor {
   std::string name;     // XML element name, e.g. "BondSpring"
   std::string summary;  // one line for `myodem plugins`
