@@ -1,7 +1,7 @@
 # GoogleTest suite, run by ctest. tests/core: the host; tests/plugins: each
 # plugin against closed forms; tests/scenarios: whole experiments at a
 # coarse resolution; tests/install: the out-of-tree plugin against the
-# installed SDK.
+# installed SDK; tests/docs: what the documents reproduce.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -30,3 +30,4 @@ add_subdirectory(core)
 add_subdirectory(plugins)
 add_subdirectory(scenarios)
 add_subdirectory(install)
+add_subdirectory(docs)
