@@ -336,9 +336,18 @@ void Simulation::run_time_step(std::size_t index) {
   const auto wall0 = Clock::now();
   PhaseLists lists = prepare_step(step);
   if (contacts_.enabled()) contacts_.refresh(model_);
-  if (step.solver == "relax") run_relaxation(step, lists, rec);
-  else if (step.solver == "newton") run_newton(step, lists, rec);
-  else run_dynamics(step, lists, rec);
+  {
+    // the phases of 1 step in timing_sample_every are timed and weighted by
+    // it; the clock reads themselves lengthen a timed step (a few hundred
+    // ns, as long as a whole step of a small model), so the weighted sum
+    // can be several times the loop's wall time: scale what this loop added
+    // so that it sums to its wall time (the shares are the samples'; the
+    // run, failed or interrupted too, adds up)
+    const SampledTimes scale(record_, record_.timing_sample_every > 1);
+    if (step.solver == "relax") run_relaxation(step, lists, rec);
+    else if (step.solver == "newton") run_newton(step, lists, rec);
+    else run_dynamics(step, lists, rec);
+  }
   rec.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   record_step_end(rec);
   record_.steps.push_back(rec);
@@ -622,6 +631,26 @@ void Simulation::end_static_step(const StepSpec& step, double t_start, std::uint
   rec.steps = iterations;
   rec.iterations = iterations;
   record_.total_steps += iterations;
+}
+
+Simulation::SampledTimes::SampledTimes(RunRecord& record, bool on)
+    : record_(record), on_(on), start_(Clock::now()), phases_(record.phase_seconds) {
+  if (!on_) return;
+  plugins_.reserve(record.plugin_seconds.size());
+  for (const auto& row : record.plugin_seconds) plugins_.push_back(row.seconds);
+}
+
+Simulation::SampledTimes::~SampledTimes() {
+  if (!on_) return;
+  const double wall = std::chrono::duration<double>(Clock::now() - start_).count();
+  double added = 0.0;
+  for (std::size_t p = 0; p < phases_.size(); ++p) added += record_.phase_seconds[p] - phases_[p];
+  if (!(added > 0.0) || !(wall > 0.0)) return;
+  const double factor = wall / added;
+  for (std::size_t p = 0; p < phases_.size(); ++p)
+    record_.phase_seconds[p] = phases_[p] + factor * (record_.phase_seconds[p] - phases_[p]);
+  for (std::size_t r = 0; r < plugins_.size() && r < record_.plugin_seconds.size(); ++r)
+    record_.plugin_seconds[r].seconds = plugins_[r] + factor * (record_.plugin_seconds[r].seconds - plugins_[r]);
 }
 
 Simulation::StepTimer::StepTimer(RunRecord& record, bool timed, double weight)

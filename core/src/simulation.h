@@ -154,6 +154,23 @@ class Simulation {
   void run_dynamics(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   void run_relaxation(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
   void run_newton(const StepSpec& step, const PhaseLists& lists, StepRecord& rec);
+  // Scales what a time loop added to the sampled phase and plugin times so
+  // that they sum to its wall time (when `on`: phases timed 1 step in N).
+  class SampledTimes {
+   public:
+    SampledTimes(RunRecord& record, bool on);
+    ~SampledTimes();
+    SampledTimes(const SampledTimes&) = delete;
+    SampledTimes& operator=(const SampledTimes&) = delete;
+
+   private:
+    using Clock = std::chrono::steady_clock;
+    RunRecord& record_;
+    bool on_;
+    Clock::time_point start_;
+    std::array<double, static_cast<int>(HostPhase::kCount)> phases_;
+    std::vector<double> plugins_;
+  };
   // Times the phases of one time step (or one relaxation / Newton force
   // evaluation) into record_.phase_seconds and the plugins into
   // record_.plugin_seconds, when `timed` (else does nothing); each lap is

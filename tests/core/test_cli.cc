@@ -262,6 +262,37 @@ TEST(Cli, ProfileSplitsThePhasesByPlugin) {
   EXPECT_GT(split["force"], 0.5 * timings["phase_seconds"]["force"].get<double>()) << timings.dump(2);
 }
 
+// Without --profile one time step in 64 is timed and weighted by 64. The
+// clock reads lengthen a timed step of a small model several times (the
+// single fiber's step is about 100 ns): the weighted phases summed to 22 s
+// for a 4.3 s run before each loop's share was scaled to its wall time
+// (helper-34's review, 2026-12-24). Now the phases add up to the run's wall
+// time (the loops' and the build's; the rest of the run, reading the file
+// and writing the outputs, is outside them: at least half of it here), and
+// the plugins' split stays within its phase.
+TEST(Cli, SampledTimingsAddUpToTheWallTime) {
+  test::TempDir tmp("sampled_timings");
+  const fs::path out = tmp / "run";
+  std::string output;
+  ASSERT_EQ(test::run_myodem("run '" + test::scenario("single_fiber_isometric.xml").string() + "' --out '" +
+                                 out.string() + "' --quiet --set ramp_duration=1 --set settle=0.1",
+                             &output),
+            0)
+      << output;
+  const auto json = nlohmann::json::parse(test::read_text(out / "run.json"));
+  const auto& timings = json["timings"];
+  ASSERT_EQ(timings["timed_one_step_in"].get<int>(), 64) << timings.dump(2);
+  double phases = 0.0;
+  for (const auto& [name, seconds] : timings["phase_seconds"].items()) phases += seconds.get<double>();
+  const double wall = timings["wall_seconds"].get<double>();
+  EXPECT_LE(phases, wall * (1 + 1e-9)) << timings.dump(2);
+  EXPECT_GT(phases, 0.5 * wall) << timings.dump(2);
+  std::map<std::string, double> split;
+  for (const auto& row : timings["plugin_seconds"]) split[row["phase"]] += row["seconds"].get<double>();
+  for (const auto& [phase, seconds] : split)
+    EXPECT_LE(seconds, timings["phase_seconds"][phase].get<double>() * (1 + 1e-9)) << phase << timings.dump(2);
+}
+
 // A relaxation run is profiled too: its iterations' phases, the solver's own
 // work as `solve`, and the plugins; run.json counts its iterations as steps.
 TEST(Cli, ProfileTimesRelaxationIterations) {
