@@ -102,15 +102,17 @@ INSTANTIATE_TEST_SUITE_P(SingleFiber, QuasiStatic, ::testing::Values(-0.1, 0.0, 
 // Reference: physical masses, 50 ms stretch, 100 ms settles, 100 ms ramp
 // (about 840,000 steps of 0.42 us, ~20 s a point). At 0 and +10% the
 // forces (5.4 N, 29 N) must agree within 1%. At -10% the MTC is slack and
-// both forces are near zero and depend on the path: F_global 3.6 mN in the
-// reference, 0.6 / 2.1 / 1.2 mN with mass scaling / the time-scaled ramp /
-// relaxation (measured 2026-12-23), 3.0 mN at most from the reference;
-// F_passive below 2 mN in all. There the tolerance is 1% plus 10 mN, about
-// three times the largest difference (0.14% of the force scale, 24 fibers
-// x 0.3 N). With 50 ms settles instead of 100 the time-scaled ramp ended at
-// 46.8 mN, its residual-force guard (10 mN on each element, not on the
-// hold's reaction) passing: so the ramp here settles 100 ms. The model has
-// several equilibria near each other (F_passive at +10% lands between 28.43 and 28.88 N
+// both forces are near zero and depend on the path: F_global -0.34 mN in
+// the reference, 0.69 / 1.20 / 1.55 mN with mass scaling / the time-scaled
+// ramp / relaxation (measured 2026-12-24; 3.6 and 0.6 / 2.1 / 1.2 mN on
+// 2026-12-23), 1.9 mN at most from the reference; F_passive below 2 mN in
+// all. There the tolerance is 1% plus 10 mN, about three times the largest
+// difference seen (0.14% of the force scale, 24 fibers x 0.3 N). With 50 ms
+// settles instead of 100 the time-scaled ramp ended at 46.8 mN on
+// 2026-12-23 (-0.07 mN on 2026-12-24), its residual-force guard (10 mN on
+// each element, not on the hold's reaction) passing: so the ramp here
+// settles 100 ms. The model has several equilibria near each other
+// (F_passive at +10% lands between 28.43 and 28.89 N
 // depending on the path, each with residual forces below 1e-4 N; see
 // xml_scenarios/README.md), so the faster protocols below are chosen to
 // follow the reference's path, and this test also guards that.
