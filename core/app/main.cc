@@ -49,6 +49,57 @@ std::string joined_command_line(int argc, char** argv) {
   return out;
 }
 
+// `myodem check`: what the experiment would run, after --set and ${}
+std::string experiment_summary(const Experiment& e) {
+  std::string out = e.file.string() + ": valid; experiment '" + e.name + "', " + std::to_string(e.params.size()) +
+                    " parameters, " + std::to_string(e.instances.size()) + " plugins, " +
+                    std::to_string(e.steps.size()) + " steps; nothing was run or written\n";
+  if (!e.params.empty()) {
+    out += "parameters (* set on the command line):\n";
+    std::size_t width = 4;
+    for (const auto& p : e.params) width = std::max(width, p.name.size());
+    const auto numbers = e.numeric_params();
+    for (const auto& p : e.params) {
+      std::string line = "  " + std::string(p.overridden ? "* " : "  ") + p.name;
+      line.resize(width + 4, ' ');
+      line += " = " + p.value;
+      const auto it = numbers.find(p.name);
+      // an expression: its value too
+      if (it != numbers.end() && is_compound_number(p.value)) line += " = " + format_number(it->second);
+      if (!p.unit.empty() && p.unit != "1") line += " " + p.unit;
+      out += line + "\n";
+    }
+  }
+  out += "steps:\n";
+  for (std::size_t k = 0; k < e.steps.size(); ++k) {
+    const StepSpec& st = e.steps[k];
+    std::string line = "  " + st.label + " (line " + std::to_string(st.line) + "): ";
+    if (!st.timed) {
+      line += "build";
+    } else {
+      line += format_number(st.duration) + " s, " + st.solver;
+      if (st.solver == "dynamic")
+        line += st.auto_time_step ? ", automatic time step" : ", time step " + format_number(st.time_step) + " s";
+      else
+        line += ", " + std::to_string(st.load_levels) + " load levels to " + format_number(st.force_tolerance) + " N";
+      if (st.damping > 0) line += ", damping " + format_number(st.damping) + " 1/s";
+    }
+    out += line + "\n";
+  }
+  out += "plugins, in document order, and the steps they take part in:\n";
+  for (std::size_t i = 0; i < e.instances.size(); ++i) {
+    std::string steps;
+    for (const StepSpec& st : e.steps)
+      if (std::find(st.active.begin(), st.active.end(), i) != st.active.end())
+        steps += (steps.empty() ? "" : ", ") + st.label;
+    out += "  " + e.instances[i]->label() + ": " + (steps.empty() ? std::string("no step") : steps) + "\n";
+  }
+  if (e.mass_scaling_time_step > 0)
+    out += "mass scaling: masses raised so that the stable time step is at least " +
+           format_number(e.mass_scaling_time_step) + " s\n";
+  return out;
+}
+
 fs::path self_executable(const char* argv0) {
   std::error_code ec;
   fs::path exe = fs::read_symlink("/proc/self/exe", ec);
@@ -115,6 +166,15 @@ int main(int argc, char** argv) {
   sweep->add_option("--continuation", sweep_continuation,
                     "step label (e.g. stretch): start each point from the state its neighbour nearer the value of "
                     "smallest magnitude reached at the end of that step (a curve continued along its passive branch)");
+
+  // check
+  auto* check = app.add_subcommand("check", "validate an experiment file and say what it would run; runs and writes nothing");
+  std::string check_file;
+  std::vector<std::string> check_sets;
+  bool check_xml = false;
+  check->add_option("file", check_file, "experiment XML file")->required();
+  check->add_option("--set", check_sets, "name=value: override a <Param> (repeatable)");
+  check->add_flag("--xml", check_xml, "print the experiment as it would run (after ${} substitution), not the summary");
 
   auto* plugins = app.add_subcommand("plugins", "list the plugins found, one line each");
   auto* describe = app.add_subcommand("describe", "print a plugin's parameters (type, unit, default, doc)");
@@ -184,6 +244,15 @@ int main(int argc, char** argv) {
         out << xsd;
         if (!out) throw Error(schema_out + ": cannot write");
         std::printf("wrote %s\n", schema_out.c_str());
+      }
+      return kOk;
+    }
+    if (*check) {
+      const auto experiment = load_experiment(check_file, parse_sets(check_sets), registry);
+      if (check_xml) {
+        std::fputs(experiment->document_as_run.c_str(), stdout);
+      } else {
+        std::fputs(experiment_summary(*experiment).c_str(), stdout);
       }
       return kOk;
     }

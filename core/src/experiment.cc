@@ -20,6 +20,16 @@ namespace myodem {
 
 namespace fs = std::filesystem;
 
+std::string PluginInstance::label() const {
+  std::string out = "<" + name();
+  for (const char* key : {"family", "name", "set", "file"})
+    if (params.values().count(key) && !params.text(key).empty()) {
+      out += std::string(" ") + key + "=\"" + params.text(key) + "\"";
+      break;
+    }
+  return out + "> (line " + std::to_string(line) + ")";
+}
+
 const ParamDecl* Experiment::param(const std::string& name) const {
   for (const auto& p : params)
     if (p.name == name) return &p;

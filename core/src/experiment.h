@@ -28,6 +28,9 @@ struct PluginInstance {
   bool initialised = false;
   std::vector<std::string> declared_quantities;  // what its declare() said it publishes
   const std::string& name() const { return descriptor->name; }
+  // "<BondSpring family=\"fiber\"> (line 43)": the element with the attribute
+  // that tells two instances of a plugin apart, where it has one
+  std::string label() const;
 };
 
 struct StepSpec {

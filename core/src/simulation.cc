@@ -284,15 +284,7 @@ Simulation::PhaseLists Simulation::prepare_step(const StepSpec& step) {
       seconds[static_cast<int>(HostPhase::kInit)] += std::chrono::duration<double>(Clock::now() - t0).count();
     }
     const PhaseMask m = instance.descriptor->phases;
-    // "<BondSpring family=\"fiber\"> (line 43)": the attribute that tells
-    // two instances of a plugin apart, where it has one
-    std::string label = "<" + instance.name();
-    for (const char* key : {"family", "name", "set", "file"})
-      if (instance.params.values().count(key) && !instance.params.text(key).empty()) {
-        label += std::string(" ") + key + "=\"" + instance.params.text(key) + "\"";
-        break;
-      }
-    label += "> (line " + std::to_string(instance.line) + ")";
+    const std::string label = instance.label();
     auto add = [&](PhaseMask bit, HostPhase phase, std::vector<Plugin*>& list, std::vector<std::size_t>& rows) {
       if (!(m & bit)) return;
       list.push_back(instance.plugin.get());

@@ -333,6 +333,33 @@ TEST(Cli, DescribeBondSpring) {
   EXPECT_NE(output.find("BondSpring.so"), std::string::npos) << output;
 }
 
+// `myodem check` validates like `run` and says what would run: the
+// parameters after --set and ${} (an expression with its value), the steps
+// with their solver, each plugin with the steps it takes part in; it runs
+// and writes nothing (run from an empty folder, which stays empty; the
+// experiment's out_dir is relative to it). --xml prints the experiment as
+// `run` writes it to experiment.xml; bad input exits 2, as for run.
+TEST(Cli, CheckValidatesAndSaysWhatWouldRun) {
+  test::TempDir tmp("check");
+  const std::string file = test::scenario("single_fiber_isometric.xml").string();
+  const std::string sets = " --set strain=0.2 --set ramp_duration=0.2 --set 'settle=${ramp_duration}/2'";
+  std::string output;
+  ASSERT_EQ(test::run_myodem("check '" + file + "'" + sets, &output, tmp.path()), 0) << output;
+  EXPECT_TRUE(fs::is_empty(tmp.path())) << "check wrote into its folder";
+  for (const char* part : {": valid; experiment 'single_fiber_isometric', ", "nothing was run or written\n",
+                           "  * strain ", "= 0.2\n", "  * settle ", "= 0.2/2 = 0.1 s\n",
+                           "stretch (line ", ": 1.1 s, dynamic", "<IsometricHold name=\"hold\"> (line ",
+                           "<BuildFiber> (line "})
+    EXPECT_NE(output.find(part), std::string::npos) << part << "\n" << output;
+  std::string xml;
+  ASSERT_EQ(test::run_myodem("check '" + file + "' --xml" + sets, &xml, tmp.path()), 0) << xml;
+  const fs::path out = tmp / "run";
+  ASSERT_EQ(test::run_myodem("run '" + file + "' --quiet --out '" + out.string() + "'" + sets, &output), 0) << output;
+  EXPECT_EQ(xml, test::read_text(out / "experiment.xml"));
+  EXPECT_EQ(test::run_myodem("check '" + file + "' --set strian=0.2", &output), 2) << output;
+  EXPECT_NE(output.find("(did you mean 'strain'?)"), std::string::npos) << output;
+}
+
 TEST(Cli, DescribeUnknownPluginFails) {
   std::string output;
   EXPECT_EQ(test::run_myodem("describe Nope", &output), 2) << output;
