@@ -60,7 +60,7 @@
   <!-- equation 1 in fiber strain, with rigid tendons: fiber strain =
        global strain * (fiber_length + 4 r) / fiber_length -->
   <SweepPlot file="force_length.png" columns="F_passive,F_global,F_active"
-             title="Single fiber: passive, global and active force at alpha_max = ${alpha_max} (paper Figure 7: 1)"
+             title="Single fiber: passive, global and active force at alpha_max = ${alpha_max} (the paper's Figure 7 is at 1)"
              x_label="global strain (displacement / initial MTC length)" y_label="force (N)"
              reference="${alpha_max}*${fmax}*max(0, 1 - (strain*(${fiber_length}+4*${element_radius})/${fiber_length}/0.56)^2)"
              reference_label="equation 1 (rigid tendons)"/>
