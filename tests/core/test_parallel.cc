@@ -162,6 +162,9 @@ TEST(Parallel, AFunctionNameIsATask) {
 // A child of fork() (no exec) has none of its parent's workers: it gets a
 // pool of its own and its tasks still run on 2 threads, not wait for ever
 // for the parent's workers (a hang ends the child by SIGALRM after 10 s).
+// Under ThreadSanitizer run it with TSAN_OPTIONS=die_after_fork=0: TSan
+// otherwise kills a child of a multi-threaded process that starts threads
+// (exit 66; helper-36's TSan run, 2026-12-24, passed 6 of 6 with it).
 TEST(Parallel, AForkedChildRunsTasksOnWorkersOfItsOwn) {
   run_tasks(2, 8, [](std::size_t) {});  // the parent's worker is running
   std::fflush(nullptr);
