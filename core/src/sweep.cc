@@ -254,11 +254,10 @@ bool same_field(const std::string& key, const nlohmann::ordered_json& have, cons
 
 // Whether the manifest (sweep.json, family.json) at `file` records `wanted`
 // in each of `keys` (false when it cannot be read, is not a JSON object, or
-// differs in any of them).
-bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted,
+// differs in any of them; then `difference`, if given, says how).
+bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted, std::string* difference,
                       std::initializer_list<const char*> keys = {"experiment_file", "variable", "values", "set",
-                                                                 "continuation"},
-                      std::string* difference = nullptr) {
+                                                                 "continuation"}) {
   std::ifstream in(file);
   const nlohmann::ordered_json have = nlohmann::ordered_json::parse(in, nullptr, false);
   if (!have.is_object()) {
@@ -358,8 +357,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   const nlohmann::ordered_json wanted = sweep_manifest(o);
   if (fs::exists(manifest, ec) && !o.force) {
     std::string difference;
-    if (!manifest_matches(manifest, wanted, {"experiment_file", "variable", "values", "set", "continuation"},
-                          &difference))
+    if (!manifest_matches(manifest, wanted, &difference))
       throw Error(result.folder.string() + ": holds another sweep (" + difference +
                   "); nothing was touched. Use --out for a new folder, or --force to start this one again "
                   "(which deletes its points)");
@@ -755,8 +753,7 @@ void check_tabulated(const fs::path& folder, const SweepOptions& o) {
   if (!fs::exists(manifest, ec))
     throw Error(folder.string() + ": no sweep.json: no sweep to tabulate here (run it first, or give its --out)");
   std::string difference;
-  if (!manifest_matches(manifest, sweep_manifest(o), {"experiment_file", "variable", "values", "set", "continuation"},
-                        &difference))
+  if (!manifest_matches(manifest, sweep_manifest(o), &difference))
     throw Error(folder.string() + ": holds another sweep (" + difference + "); nothing was touched. Give the "
                 "sweep's own --vary, --set and --continuation to rebuild its table");
 }
@@ -811,7 +808,7 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
   wanted["by_values"] = by_values;
   if (table_only || !o.force) {
     if (fs::exists(manifest, ec)) {
-      if (!manifest_matches(manifest, wanted, {"experiment_file", "variable", "by", "by_values"}))
+      if (!manifest_matches(manifest, wanted, nullptr, {"experiment_file", "variable", "by", "by_values"}))
         throw Error(family.folder.string() + ": holds another family of curves (see its family.json); nothing was "
                     "touched. " +
                     (table_only ? "Give the family's own --vary and --by to rebuild its tables"
