@@ -9,7 +9,7 @@
   and the tests use them). xml_scenarios/README.md lists the choices the
   paper does not fix.
 -->
-<Experiment format="1" name="pennate_mtc" out_dir="runs" damping="${damping}" mass_scaling="${mass_scaling}">
+<Experiment format="1" name="pennate_mtc" out_dir="runs" damping="${damping}" mass_scaling="${mass_scaling}" force_paths="${force_paths}">
   <Param name="angle" value="20" unit="deg" doc="fiber angle to the MTC axis"/>
   <Param name="fibers" value="400" unit="1" doc="number of fibers (400 in the paper)"/>
   <Param name="element_radius" value="0.3e-3" unit="m" doc="sphere radius"/>
@@ -19,6 +19,7 @@
   <Param name="numbering" value="morton" doc="element order: morton (the figures of the docs) or structured (most springs in BondSpring's stencil spans: a step about 1.7x faster at the paper's resolution; the same model, the forces summed in another order)"/>
   <Param name="numbering_slabs" value="1" unit="1" doc="with numbering=structured: the layers in this many slabs numbered one after the other (1-4); as many as --threads (2 threads: a step about 1.25x faster at the paper's resolution)"/>
   <Param name="title" value="Pennate MTC, ${angle} deg" doc="plot title"/>
+  <Param name="force_paths" value="" doc="sets whose net force is broken down by force plugin at the end of each step, into force_paths.csv (e.g. tendon_top_whole,tendon_bottom_whole; empty: none)"/>
   <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>
   <Param name="alpha_max" value="1" unit="1" doc="activation level"/>
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -134,6 +135,7 @@ const std::vector<HostElement>& host_elements() {
                   real_param("damping", "0", "1/s", "global viscous damping: dv/dt += -damping*v"),
                   int_param("check_every", "100", "steps between NaN and runaway checks"),
                   real_param("mass_scaling", "0", "s", "raise element masses so the stable time step is at least this (0: physical masses)"),
+                  string_param("force_paths", "", "sets (comma-separated) whose net force is broken down by force plugin at the end of each time step, into force_paths.csv"),
                   string_param("plugin_path", "", "extra plugin folders or files, ':'-separated, relative to this file")}});
     e.push_back({"Param", "A named value, used as ${name} in any attribute; --set name=value overrides it.",
                  {required_string("name", "parameter name"),
@@ -424,6 +426,39 @@ struct DeclCollector : Declarations {
   void writes(const std::string& path) override { out.push_back({"output", path, order, line, element}); }
 };
 
+// "a, b, fiber_0 ... fiber_399 (400), c": names in order, a run of four or
+// more that differ only by a number counting up from the previous shown
+// as its first and last (the builders' one set per fiber)
+std::string name_list(const std::vector<std::string>& names) {
+  auto split = [](const std::string& n, std::string& stem, long long& number) {
+    const auto digits = n.find_last_not_of("0123456789");
+    if (digits == std::string::npos || digits + 1 == n.size() || n.size() - digits > 10) return false;
+    if (n.size() - digits > 2 && n[digits + 1] == '0') return false;  // 007: not a count
+    stem = n.substr(0, digits + 1);
+    number = std::stoll(n.substr(digits + 1));
+    return true;
+  };
+  std::string out;
+  for (std::size_t i = 0; i < names.size();) {
+    std::string stem, next_stem;
+    long long first = 0, next = 0;
+    std::size_t j = i + 1;
+    if (split(names[i], stem, first))
+      while (j < names.size() && split(names[j], next_stem, next) && next_stem == stem &&
+             next == first + static_cast<long long>(j - i))
+        ++j;
+    out += out.empty() ? "" : ", ";
+    if (j - i >= 4) {
+      out += names[i] + " ... " + names[j - 1] + " (" + std::to_string(j - i) + ")";
+      i = j;
+    } else {
+      out += names[i];
+      ++i;
+    }
+  }
+  return out;
+}
+
 void capture_xml_error(void* user, const xmlError* error) {
   auto* first = static_cast<std::pair<int, std::string>*>(user);
   if (first->second.empty() && error) {
@@ -573,6 +608,11 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   experiment->mass_scaling_time_step = root_values["mass_scaling"].real;
   if (experiment->mass_scaling_time_step < 0) reader.fail(root_line, "Experiment", "mass_scaling", "must be >= 0");
   if (experiment->check_every < 1) reader.fail(root_line, "Experiment", "check_every", "must be >= 1");
+  for (const std::string& set : Params("Experiment", root_values).list("force_paths")) {
+    if (std::find(experiment->force_paths.begin(), experiment->force_paths.end(), set) != experiment->force_paths.end())
+      reader.fail(root_line, "Experiment", "force_paths", "'" + set + "' is in the list twice");
+    experiment->force_paths.push_back(set);
+  }
   const std::string default_time_step = root_values["time_step"].text;
   const double default_safety = root_values["safety_factor"].real;
   const double default_damping = root_values["damping"].real;
@@ -608,6 +648,12 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     std::string element;
   };
   std::vector<Ref> refs;
+  // the root's force_paths may name a set any element makes (the breakdown
+  // is written at the end of each time step, when every builder has run),
+  // and the host writes force_paths.csv
+  for (const std::string& set : experiment->force_paths)
+    refs.push_back({"set", set, "force_paths", std::numeric_limits<std::size_t>::max(), root_line, "Experiment"});
+  if (!experiment->force_paths.empty()) declared.push_back({"output", "force_paths.csv", 0, root_line, "Experiment (force_paths)"});
   std::size_t order = 1;
   // plugin elements left out by their if="0", replaced by a comment in the
   // document as run once the file is read
@@ -876,11 +922,12 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       reader.fail(ref.line, ref.element, ref.param,
                   ref.kind + " '" + ref.name + "' is made later, by <" + after->element + "> at line " +
                       std::to_string(after->line) + ": move this element after it");
-    std::string list;
-    for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
+    const std::string list = name_list(known);
+    const bool anywhere = ref.order == std::numeric_limits<std::size_t>::max();
     reader.fail(ref.line, ref.element, ref.param,
                 "unknown " + ref.kind + " '" + ref.name + "'" + did_you_mean(ref.name, known) +
-                    (list.empty() ? "; none is defined before this element" : "; defined before this element: " + list));
+                    (list.empty() ? (anywhere ? "; no element defines one" : "; none is defined before this element")
+                                  : (anywhere ? "; defined: " : "; defined before this element: ") + list));
   }
 
   // 4b. what would clash only once the run has started (and its folder is

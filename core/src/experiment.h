@@ -102,6 +102,9 @@ struct Experiment {
   // mass scaling: element masses raised (where needed) so that the stable
   // time step is at least this (s); 0: physical masses
   double mass_scaling_time_step = 0.0;
+  // force_paths: sets whose net force the run breaks down by force plugin
+  // at the end of each time step (force_paths.csv)
+  std::vector<std::string> force_paths;
   std::vector<ParamDecl> params;
   std::vector<std::unique_ptr<PluginInstance>> instances;
   std::vector<StepSpec> steps;

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 
@@ -340,6 +341,7 @@ void Simulation::run_time_step(std::size_t index) {
     else if (step.solver == "newton") run_newton(step, lists, rec);
     else run_dynamics(step, lists, rec);
   }
+  write_force_paths(step, lists);
   rec.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   record_step_end(rec);
   record_.steps.push_back(rec);
@@ -584,6 +586,81 @@ void Simulation::run_relaxation(const StepSpec& step, const PhaseLists& lists, S
   }
   restore();
   end_static_step(step, t_start, iterations, rec);
+}
+
+namespace {
+// a CSV field, quoted when it holds a comma, a quote or a line break
+std::string csv_field(const std::string& text) {
+  if (text.find_first_of(",\"\n") == std::string::npos) return text;
+  std::string out = "\"";
+  for (char c : text) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+}  // namespace
+
+void Simulation::write_force_paths(const StepSpec& step, const PhaseLists& lists) {
+  if (experiment_.force_paths.empty() || options_.run_dir.empty()) return;
+  State& s = model_.state();
+  const std::vector<double> fx = s.fx, fy = s.fy, fz = s.fz;
+  const int threads = context_.threads_for(s.size());
+  contacts_.update(model_, threads);
+  StepTimer untimed(record_, false, 1.0);
+  untimed.call(lists.pre, lists.pre_rows, context_, &Plugin::pre_force);
+  const std::size_t sets = experiment_.force_paths.size();
+  struct Row {
+    std::string source;
+    int line;
+    std::vector<std::array<double, 3>> force;  // per set
+  };
+  std::vector<Row> rows;
+  std::vector<std::array<double, 3>> total(sets, {0.0, 0.0, 0.0});
+  for (std::size_t k = 0; k < lists.force.size(); ++k) {
+    Row row{"", 0, std::vector<std::array<double, 3>>(sets, {0.0, 0.0, 0.0})};
+    for (const auto& instance : experiment_.instances)
+      if (instance->plugin.get() == lists.force[k]) {
+        row.source = instance->name();
+        for (const char* key : {"family", "name", "set"})
+          if (instance->params.values().count(key) && !instance->params.text(key).empty()) {
+            row.source += std::string(" ") + key + "=" + instance->params.text(key);
+            break;
+          }
+        row.line = instance->line;
+      }
+    clear_forces(s, threads);
+    untimed.call({lists.force[k]}, {lists.force_rows[k]}, context_, &Plugin::force);
+    for (std::size_t a = 0; a < sets; ++a) {
+      auto& f = row.force[a];
+      for (Index i : model_.set(experiment_.force_paths[a])) {
+        f[0] += s.fx[i];
+        f[1] += s.fy[i];
+        f[2] += s.fz[i];
+      }
+      for (int c = 0; c < 3; ++c) total[a][c] += f[c];
+    }
+    rows.push_back(std::move(row));
+  }
+  s.fx = fx;
+  s.fy = fy;
+  s.fz = fz;
+
+  const fs::path file = options_.run_dir / "force_paths.csv";
+  const bool fresh = !fs::exists(file);
+  std::ofstream out(file, std::ios::app);
+  if (fresh) out << "step_label,time [s],set,source,line,fx [N],fy [N],fz [N]\n";
+  char buffer[128];
+  auto write = [&](const std::string& set, const std::string& source, int line, const std::array<double, 3>& f) {
+    out << csv_field(step.label) << ',';
+    std::snprintf(buffer, sizeof buffer, "%.17g", context_.time);
+    out << buffer << ',' << csv_field(set) << ',' << csv_field(source) << ',' << line;
+    std::snprintf(buffer, sizeof buffer, ",%.17g,%.17g,%.17g\n", f[0], f[1], f[2]);
+    out << buffer;
+  };
+  for (std::size_t a = 0; a < sets; ++a) {
+    for (const Row& row : rows) write(experiment_.force_paths[a], row.source, row.line, row.force[a]);
+    write(experiment_.force_paths[a], "total", 0, total[a]);
+  }
+  out.flush();
+  if (!out) throw RunFailure("cannot write " + file.string());
 }
 
 std::vector<Index> Simulation::free_elements_of(const PhaseLists& lists) const {

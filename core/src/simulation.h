@@ -203,6 +203,11 @@ class Simulation {
   // after the last level: the step's time, step and iteration counts
   void end_static_step(const StepSpec& step, double t_start, std::uint64_t iterations, StepRecord& rec);
   std::vector<double> stiffness_per_element(const StepSpec& step) const;
+  // Experiment force_paths: at the end of a time step, the net force on
+  // each listed set from each force plugin alone (the plugins run again,
+  // one at a time, on the final positions), appended to force_paths.csv;
+  // the forces are left as they were
+  void write_force_paths(const StepSpec& step, const PhaseLists& lists);
   void apply_mass_scaling(const StepSpec& step);
   void check_state(const StepSpec& step);
   void record_step_end(StepRecord& rec);

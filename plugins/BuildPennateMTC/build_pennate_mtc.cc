@@ -73,7 +73,8 @@ class BuildPennateMTC final : public myodem::Plugin {
   }
 
   void declare(myodem::Declarations& d) const override {
-    for (const char* set : {"tendon_bottom", "tendon_top", "tendon", "fibers", "epimysium", "mtj"})
+    for (const char* set : {"tendon_bottom", "tendon_top", "tendon", "tendon_bottom_whole", "tendon_top_whole",
+                            "fibers", "fiber_ends_bottom", "fiber_ends_top", "epimysium", "mtj"})
       d.creates_set(set);
     for (long long k = 0; k < config_.fibers; ++k) d.creates_set("fiber_" + std::to_string(k));
     for (const char* family : pennate::kFamilyNames) d.creates_family(family);
@@ -94,12 +95,13 @@ class BuildPennateMTC final : public myodem::Plugin {
                                        model.material("epimysium", densities_.epimysium)};
     const Index base = static_cast<Index>(model.element_count());
     const std::size_t n = layout.size();
-    std::vector<Index> tendon, fibers, epimysium;
+    std::vector<Index> tendon, fibers, epimysium, tendon_side[2];
     for (std::size_t e = 0; e < n; ++e) {
       const Index id = model.add_sphere(layout.x[e], layout.y[e], layout.z[e], config_.element_radius,
                                         materials[layout.role[e]]);
       (layout.role[e] == pennate::kMuscle ? fibers : layout.role[e] == pennate::kTendon ? tendon : epimysium)
           .push_back(id);
+      if (layout.role[e] == pennate::kTendon) tendon_side[layout.side[e] == 1 ? 1 : 0].push_back(id);
     }
 
     std::vector<std::uint8_t> in_mtj(n, 0);
@@ -124,9 +126,18 @@ class BuildPennateMTC final : public myodem::Plugin {
     model.define_set("tendon_bottom", shifted(layout.grip_bottom));
     model.define_set("tendon_top", shifted(layout.grip_top));
     model.define_set("tendon", std::move(tendon));
+    model.define_set("tendon_bottom_whole", std::move(tendon_side[0]));
+    model.define_set("tendon_top_whole", std::move(tendon_side[1]));
     model.define_set("fibers", std::move(fibers));
     model.define_set("epimysium", std::move(epimysium));
     model.define_set("mtj", std::move(mtj));
+    std::vector<Index> ends[2];
+    for (const auto& chain : layout.fibers) {
+      ends[0].push_back(base + chain.front());
+      ends[1].push_back(base + chain.back());
+    }
+    model.define_set("fiber_ends_bottom", std::move(ends[0]));
+    model.define_set("fiber_ends_top", std::move(ends[1]));
     for (std::size_t k = 0; k < layout.fibers.size(); ++k) {
       std::vector<Index> chain = shifted(layout.fibers[k]);
       model.define_set("fiber_" + std::to_string(k), chain);

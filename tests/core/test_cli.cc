@@ -358,6 +358,15 @@ TEST(Cli, CheckValidatesAndSaysWhatWouldRun) {
   EXPECT_EQ(xml, test::read_text(out / "experiment.xml"));
   EXPECT_EQ(test::run_myodem("check '" + file + "' --set strian=0.2", &output), 2) << output;
   EXPECT_NE(output.find("(did you mean 'strain'?)"), std::string::npos) << output;
+  // an unknown set among the pennate MTC's 400 numbered ones: the list
+  // of the sets it has shows them as one run
+  EXPECT_EQ(test::run_myodem("check '" + test::scenario("pennate_mtc.xml").string() + "' --set force_paths=fibrs",
+                             &output),
+            2)
+      << output;
+  for (const char* part : {"<Experiment>: attribute 'force_paths': unknown set 'fibrs' (did you mean 'fibers'?)",
+                           ", mtj, fiber_0 ... fiber_399 (400) (from --set force_paths=fibrs)"})
+    EXPECT_NE(output.find(part), std::string::npos) << part << "\n" << output;
 }
 
 TEST(Cli, DescribeUnknownPluginFails) {

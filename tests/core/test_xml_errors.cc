@@ -755,6 +755,34 @@ TEST(XmlErrors, OutputClashesCheckedBeforeAnyRun) {
                      {6, "BondSpring", "", {"publishes quantity 'fiber.", "<BondSpring> at line 5 publishes already"}});
 }
 
+// <Experiment force_paths>: each name a set some element makes (the list
+// of the sets shortens a run of numbered ones), once; its file cannot be
+// another output's
+TEST(XmlErrors, ForcePathsNameSetsOnceAndOwnTheirFile) {
+  const std::string tail = R"(
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+  expect_input_error(R"(<Experiment format="1" force_paths="tendon_top,fibre">)" + tail,
+                     {1, "Experiment", "force_paths", {"unknown set 'fibre'", "did you mean 'fiber'?"}});
+  expect_input_error(R"(<Experiment format="1" force_paths="tendon_top, tendon_top">)" + tail,
+                     {1, "Experiment", "force_paths", {"'tendon_top' is in the list twice"}});
+  expect_input_error(R"(<Experiment format="1" force_paths="fiber">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <ForceSensor file="force_paths.csv" quantities="time"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {6, "ForceSensor", "", {"writes 'force_paths.csv', which <Experiment (force_paths)> at line 1"}});
+}
+
 // Smaller things refused with their place: a parameter name that ${} and
 // the expressions cannot use, text or an element inside a plugin element,
 // a quantity listed twice, a hold that would pass its fixed end

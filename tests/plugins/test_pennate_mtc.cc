@@ -31,7 +31,8 @@ constexpr double kTendonLength = 0.0134, kTendonWidth = 0.0067;
 constexpr double kMaxOverlap = 1e-6;
 
 const char* const kFamilies[] = {"fiber", "ecm", "ecm_axial", "tendon", "mtj", "epimysium", "tendon_epimysium"};
-const char* const kSets[] = {"tendon_bottom", "tendon_top", "tendon", "fibers", "epimysium", "mtj"};
+const char* const kSets[] = {"tendon_bottom", "tendon_top", "tendon", "tendon_bottom_whole", "tendon_top_whole",
+                             "fibers", "fiber_ends_bottom", "fiber_ends_top", "epimysium", "mtj"};
 
 // The experiment: the paper's moduli; the epimysium's is not in the paper
 // (a placeholder here, the test does not depend on it).
@@ -172,13 +173,38 @@ void check_model(Model& model, double angle_deg, double r, std::size_t fibers) {
     ASSERT_GE(chain.size(), 2u) << k;
     EXPECT_EQ(model.set("fiber_" + std::to_string(k)), chain) << k;
     EXPECT_LT(s.z0[chain.front()], s.z0[chain.back()]) << "fiber " << k << " runs bottom to top";
+    EXPECT_EQ(model.set("fiber_ends_bottom")[k], chain.front()) << k;
+    EXPECT_EQ(model.set("fiber_ends_top")[k], chain.back()) << k;
   }
+  EXPECT_EQ(model.set("fiber_ends_bottom").size(), fibers);
+  EXPECT_EQ(model.set("fiber_ends_top").size(), fibers);
   for (const char* name : kFamilies) EXPECT_GT(model.find_bond_family(name).size(), 0u) << name;
   EXPECT_EQ(model.set("fibers").size(),
             std::accumulate(model.fibers().begin(), model.fibers().end(), std::size_t{0},
                             [](std::size_t a, const std::vector<Index>& f) { return a + f.size(); }));
   EXPECT_EQ(model.set("fibers").size() + model.set("tendon").size() + model.set("epimysium").size(), n);
   EXPECT_EQ(model.find_bond_family("fiber").size(), model.set("fibers").size() - fibers);
+  // the two whole tendons (free part, aponeurosis, wedge, fingers) split the
+  // tendon elements; each holds its grip, and no tendon bond joins them
+  {
+    std::vector<int> side(n, -1);
+    for (int k = 0; k < 2; ++k)
+      for (Index e : model.set(k == 0 ? "tendon_bottom_whole" : "tendon_top_whole")) {
+        EXPECT_EQ(side[e], -1) << "element " << e << " in both whole tendons";
+        side[e] = k;
+      }
+    std::size_t tendon_elements = 0;
+    for (Index e : model.set("tendon")) {
+      EXPECT_NE(side[e], -1) << "tendon element " << e << " in neither whole tendon";
+      ++tendon_elements;
+    }
+    EXPECT_EQ(model.set("tendon_bottom_whole").size() + model.set("tendon_top_whole").size(), tendon_elements);
+    for (Index e : model.set("tendon_bottom")) EXPECT_EQ(side[e], 0);
+    for (Index e : model.set("tendon_top")) EXPECT_EQ(side[e], 1);
+    const BondFamily& tendon = model.find_bond_family("tendon");
+    for (std::size_t b = 0; b < tendon.size(); ++b)
+      EXPECT_EQ(side[tendon.first[b]], side[tendon.second[b]]) << "tendon bond " << b << " joins the two tendons";
+  }
 
   // overall dimensions, within one element size
   Extent all_z, muscle_x, muscle_z, bottom_x, top_x;

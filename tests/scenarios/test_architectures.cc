@@ -10,7 +10,9 @@
 // degrees. The ordering that does not hold yet (10 > 20 degrees) and the
 // paper's values are not asserted (xml_scenarios/README.md).
 #include <cmath>
+#include <map>
 #include <sstream>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -192,6 +194,73 @@ TEST(Architectures, PennateStructuredNumberingGivesTheSameForce) {
   test::TempDir slabs_dir{"pennate_slabs"};
   const double slabs = max_isometric("pennate_mtc.xml", overrides, 24, 0.754, slabs_dir, 2);
   EXPECT_NEAR(slabs, morton, 1e-6 * morton);
+}
+
+// <Experiment force_paths>: the net force on a set, split by force plugin,
+// at the end of each step (force_paths.csv). On the coarse 10-degree pennate
+// MTC, relaxed at 0% strain: the rows of a set add up to its total; the
+// total on the moving grip is the hold's reaction (the hold cancels exactly
+// that); each whole tendon receives the reaction within the relaxation's
+// tolerance (1e-4 N an element), nearly all of it through the MTJ
+// (measured 2026-12-24: 5.156 N of 5.102 N; the tendon-epimysium links
+// -0.055 N), nothing from the fibers' own springs; and asking for the split
+// changes no result (the same bits).
+TEST(Architectures, ForcePathsSplitTheHoldsReactionByPlugin) {
+  std::map<std::string, std::string> overrides = {
+      {"fibers", "24"},       {"element_radius", "1e-3"},      {"aponeurosis_layers", "1"},
+      {"finger_length", "1"}, {"angle", "10"},                  {"strain", "0"},
+      {"solver", "relax"},    {"load_levels", "4"},             {"force_tolerance", "1e-4"},
+      {"stretch_duration", "0.05"}, {"settle", "0.1"},          {"ramp_duration", "0.1"}};
+  test::TempDir plain_dir{"force_paths_plain"}, split_dir{"force_paths_split"};
+  auto plain = test::run_experiment(test::scenario("pennate_mtc.xml"), overrides, plain_dir / "run");
+  ASSERT_EQ(plain.record().status, "completed") << plain.record().message;
+  overrides["force_paths"] = "tendon_top, tendon_top_whole,tendon_bottom_whole";
+  auto split = test::run_experiment(test::scenario("pennate_mtc.xml"), overrides, split_dir / "run");
+  ASSERT_EQ(split.record().status, "completed") << split.record().message;
+  const double reaction = split.final("activate", "hold.reaction");
+  EXPECT_EQ(reaction, plain.final("activate", "hold.reaction"));
+  EXPECT_FALSE(std::filesystem::exists(plain_dir / "run" / "force_paths.csv"));
+
+  // (step, set) -> source -> (fx, fy, fz)
+  std::map<std::pair<std::string, std::string>, std::map<std::string, std::vector<double>>> rows;
+  std::istringstream in(test::read_text(split_dir / "run" / "force_paths.csv"));
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line, "step_label,time [s],set,source,line,fx [N],fy [N],fz [N]");
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::istringstream fields(line);
+    for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 8u) << line;
+    rows[{cells[0], cells[2]}][cells[3]] = {std::stod(cells[5]), std::stod(cells[6]), std::stod(cells[7])};
+  }
+  ASSERT_EQ(rows.size(), 6u) << "2 steps x 3 sets";
+  for (const auto& [where, sources] : rows) {
+    // the 9 force plugins of pennate_mtc.xml (7 BondSprings, SphereContact,
+    // ActiveFiberLaw) and the total
+    ASSERT_EQ(sources.size(), 10u) << where.first << " " << where.second;
+    ASSERT_TRUE(sources.count("total"));
+    for (int c = 0; c < 3; ++c) {
+      double sum = 0.0, scale = 0.0;
+      for (const auto& [source, f] : sources)
+        if (source != "total") {
+          sum += f[c];
+          scale += std::abs(f[c]);
+        }
+      EXPECT_NEAR(sum, sources.at("total")[c], 1e-12 * (scale + 1e-30)) << where.second << " component " << c;
+    }
+  }
+  const auto& grip = rows[{"activate", "tendon_top"}];
+  EXPECT_NEAR(grip.at("total")[2], -reaction, 1e-9 * reaction);
+  const auto& top = rows[{"activate", "tendon_top_whole"}];
+  const auto& bottom = rows[{"activate", "tendon_bottom_whole"}];
+  EXPECT_NEAR(top.at("total")[2], -reaction, 1e-3);
+  EXPECT_NEAR(bottom.at("total")[2], reaction, 1e-3);
+  EXPECT_NEAR(top.at("BondSpring family=mtj")[2], -reaction, 0.05 * reaction);
+  EXPECT_EQ(top.at("BondSpring family=fiber")[2], 0.0);
+  EXPECT_EQ(top.at("ActiveFiberLaw family=fiber")[2], 0.0);
+  // at 0% strain nothing pulls before the activation
+  for (const auto& [source, f] : rows[{"stretch", "tendon_top_whole"}]) EXPECT_NEAR(f[2], 0.0, 1e-9) << source;
 }
 
 }  // namespace
