@@ -97,6 +97,11 @@ std::string experiment_summary(const Experiment& e) {
   if (e.mass_scaling_time_step > 0)
     out += "mass scaling: masses raised so that the stable time step is at least " +
            format_number(e.mass_scaling_time_step) + " s\n";
+  if (!e.force_paths.empty()) {
+    std::string sets;
+    for (const auto& set : e.force_paths) sets += (sets.empty() ? "" : ", ") + set;
+    out += "force paths (force_paths.csv, at the end of each time step): " + sets + "\n";
+  }
   return out;
 }
 

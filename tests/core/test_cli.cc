@@ -358,6 +358,15 @@ TEST(Cli, CheckValidatesAndSaysWhatWouldRun) {
   EXPECT_EQ(xml, test::read_text(out / "experiment.xml"));
   EXPECT_EQ(test::run_myodem("check '" + file + "' --set strian=0.2", &output), 2) << output;
   EXPECT_NE(output.find("(did you mean 'strain'?)"), std::string::npos) << output;
+  ASSERT_EQ(test::run_myodem("check '" + test::scenario("pennate_mtc.xml").string() +
+                                 "' --set 'force_paths=tendon_top_whole, fiber_ends_top'",
+                             &output),
+            0)
+      << output;
+  EXPECT_NE(output.find("\nforce paths (force_paths.csv, at the end of each time step): tendon_top_whole, "
+                        "fiber_ends_top\n"),
+            std::string::npos)
+      << output;
   // an unknown set among the pennate MTC's 400 numbered ones: the list
   // of the sets it has shows them as one run
   EXPECT_EQ(test::run_myodem("check '" + test::scenario("pennate_mtc.xml").string() + "' --set force_paths=fibrs",
