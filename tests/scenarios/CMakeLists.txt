@@ -25,3 +25,14 @@ if(Python3_Interpreter_FOUND)
             --work ${CMAKE_CURRENT_BINARY_DIR}/fiber_strain_profile)
   set_tests_properties(scripts.fiber_strain_profile PROPERTIES LABELS scenarios)
 endif()
+
+# scripts/force_paths_plot.py draws a run's force_paths.csv: one bar per
+# plugin with the file's value, the ones that do not touch a set left out,
+# the total last; bad input refused (force_paths_plot_check.py)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME scripts.force_paths_plot
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/force_paths_plot_check.py
+            --myodem $<TARGET_FILE:myodem> --source ${PROJECT_SOURCE_DIR}
+            --work ${CMAKE_CURRENT_BINARY_DIR}/force_paths_plot)
+  set_tests_properties(scripts.force_paths_plot PROPERTIES LABELS scenarios)
+endif()

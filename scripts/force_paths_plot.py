@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""Where the force goes: a bar chart of a run's force_paths.csv, one panel
+per set, one bar per force plugin (its net force on the set along one
+axis), and the total.
+
+  python3 scripts/force_paths_plot.py RUN_FOLDER
+  python3 scripts/force_paths_plot.py RUN_FOLDER --step stretch --component x
+  python3 scripts/force_paths_plot.py path/to/force_paths.csv --out DIR
+
+force_paths.csv is written by a run whose <Experiment> has force_paths="SETS"
+(pennate_mtc.xml: --set force_paths=tendon_top_whole,fiber_ends_top): at
+the end of each time step, the net force each force plugin alone applies
+to each set's elements (README.md, "Experiment files"). A plugin whose
+force on a set is below --hide (default 1e-6 of the set's largest bar) is
+left out of that panel, so the families that do not touch it take no room.
+
+Writes, in --out (default: the run folder, or the file's folder),
+replacing earlier ones, force_paths_<step>_<component>.png and the
+gnuplot script and data it is drawn from (.gp, .dat); prints the table
+the chart shows.
+"""
+import argparse
+import csv
+import os
+import subprocess
+import sys
+
+COMPONENTS = {"x": "fx [N]", "y": "fy [N]", "z": "fz [N]"}
+HEADER = ["step_label", "time [s]", "set", "source", "line", "fx [N]", "fy [N]", "fz [N]"]
+
+
+def fail(message):
+    print(f"force_paths_plot: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+def read_rows(path):
+    try:
+        with open(path, newline="") as f:
+            reader = csv.reader(f)
+            header = next(reader, None)
+            if header != HEADER:
+                fail(f"{path}: not a force_paths.csv (its header is {header}, expected {HEADER})")
+            rows = []
+            for number, cells in enumerate(reader, start=2):
+                if len(cells) != len(HEADER):
+                    fail(f"{path}:{number}: {len(cells)} cells, expected {len(HEADER)}")
+                row = dict(zip(HEADER, cells))
+                try:
+                    for key in ("time [s]", "fx [N]", "fy [N]", "fz [N]"):
+                        row[key] = float(row[key])
+                except ValueError as e:
+                    fail(f"{path}:{number}: {e}")
+                rows.append(row)
+            return rows
+    except OSError as e:
+        fail(f"{path}: cannot read: {e}")
+
+
+def gnuplot_text(text):
+    return text.replace("\\", "\\\\").replace('"', '\\"')
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("source", help="a run folder holding force_paths.csv, or the file itself")
+    parser.add_argument("--step", help="the step whose end is shown (default: the file's last)")
+    parser.add_argument("--component", choices=sorted(COMPONENTS), default="z",
+                        help="the force component shown (default z, the MTC axis of the scenarios)")
+    parser.add_argument("--hide", type=float, default=1e-6,
+                        help="leave out bars below this fraction of the panel's largest (default 1e-6)")
+    parser.add_argument("--out", help="folder for the chart (default: beside force_paths.csv)")
+    parser.add_argument("--title", help="chart title (default: the run folder and the step)")
+    args = parser.parse_args()
+
+    path = os.path.join(args.source, "force_paths.csv") if os.path.isdir(args.source) else args.source
+    if not os.path.isfile(path):
+        if os.path.isdir(args.source):
+            fail(f"{args.source}: no force_paths.csv (run the experiment with <Experiment force_paths=\"SETS\">, "
+                 "e.g. --set force_paths=tendon_top_whole for pennate_mtc.xml)")
+        fail(f"{args.source}: no such run folder or file")
+    rows = read_rows(path)
+    if not rows:
+        fail(f"{path}: no rows")
+    steps = []
+    for row in rows:
+        if row["step_label"] not in steps:
+            steps.append(row["step_label"])
+    step = args.step if args.step is not None else steps[-1]
+    if step not in steps:
+        fail(f"{path}: no step '{step}' (its steps: {', '.join(steps)})")
+    rows = [r for r in rows if r["step_label"] == step]
+    column = COMPONENTS[args.component]
+    sets = []
+    for row in rows:
+        if row["set"] not in sets:
+            sets.append(row["set"])
+
+    out = args.out or os.path.dirname(os.path.abspath(path))
+    os.makedirs(out, exist_ok=True)
+    stem = f"force_paths_{step}_{args.component}"
+    data_file, script, png = stem + ".dat", stem + ".gp", stem + ".png"
+    panels = []
+    with open(os.path.join(out, data_file), "w") as data:
+        for k, name in enumerate(sets):
+            mine = [r for r in rows if r["set"] == name]
+            largest = max(abs(r[column]) for r in mine)
+            shown = [r for r in mine if r["source"] == "total" or abs(r[column]) > args.hide * largest]
+            # the plugins in the file's order (the experiment's), the total last
+            shown.sort(key=lambda r: r["source"] == "total")
+            data.write(f"# set {name}, step {step}, {column}\n")
+            for i, r in enumerate(shown):
+                label = r["source"] if r["source"] == "total" else f"{r['source']} (line {r['line']})"
+                data.write(f"{i} {r[column]:.17g} {1 if r['source'] == 'total' else 0} \"{gnuplot_text(label)}\"\n")
+            data.write("\n\n")
+            panels.append((name, shown))
+            print(f"{name} ({step}, {column}):")
+            for r in shown:
+                print(f"  {r['source']:<40} {r[column]:>14.6g}")
+
+    title = args.title or f"{os.path.basename(os.path.dirname(os.path.abspath(path)))}: end of step '{step}'"
+    height = sum(120 + 32 * len(shown) for _, shown in panels) + 60
+    lines = [
+        f"set terminal pngcairo size 1100,{height} font 'Sans,11'",
+        f"set output '{png}'",
+        "set termoption noenhanced",
+        f"set multiplot layout {len(panels)},1 title \"{gnuplot_text(title)}\"",
+        "set style fill solid 0.8 border -1",
+        "set yzeroaxis lt -1 lw 1.5",
+        "set grid xtics",
+        "set key off",
+        "set lmargin 44",
+        f"set xlabel \"net force on the set along {args.component} (N): each force plugin alone (orange), their sum (blue)\"",
+        "unset ytics",
+        "set ytics nomirror scale 0",
+    ]
+    for k, (name, shown) in enumerate(panels):
+        lines += [
+            f"set title \"set {gnuplot_text(name)}\"",
+            f"set yrange [{len(shown) - 0.5}:-0.5]",
+            f"plot '{data_file}' index {k} using 2:1:(0):2:($1-0.38):($1+0.38):($3 > 0.5 ? 0x1f77b4 : 0xff7f0e):"
+            "yticlabels(4) with boxxyerror lc rgb variable",
+        ]
+    lines.append("unset multiplot")
+    with open(os.path.join(out, script), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    try:
+        subprocess.run(["gnuplot", script], cwd=out, check=True)
+    except (OSError, subprocess.CalledProcessError) as e:
+        fail(f"no chart (gnuplot: {e}); the data are in {os.path.join(out, data_file)}")
+    print(f"chart: {os.path.join(out, png)}")
+
+
+if __name__ == "__main__":
+    main()
