@@ -15,9 +15,10 @@ force on a set is below --hide (default 1e-6 of the set's largest bar) is
 left out of that panel, so the families that do not touch it take no room.
 
 Writes, in --out (default: the run folder, or the file's folder),
-replacing earlier ones, force_paths_<step>_<component>.png and the
-gnuplot script and data it is drawn from (.gp, .dat); prints the table
-the chart shows.
+replacing earlier ones, force_paths_<step>_<component>.png (the step's
+label with every character but letters, digits, '-', '.' and '_' made
+'_') and the gnuplot script and data it is drawn from (.gp, .dat); prints
+the table the chart shows.
 """
 import argparse
 import csv
@@ -99,7 +100,9 @@ def main():
 
     out = args.out or os.path.dirname(os.path.abspath(path))
     os.makedirs(out, exist_ok=True)
-    stem = f"force_paths_{step}_{args.component}"
+    # the step's label in a file name: letters, digits, '-', '.' and '_' kept
+    safe = "".join(c if c.isalnum() or c in "-._" else "_" for c in step)
+    stem = f"force_paths_{safe}_{args.component}"
     data_file, script, png = stem + ".dat", stem + ".gp", stem + ".png"
     panels = []
     with open(os.path.join(out, data_file), "w") as data:
@@ -111,8 +114,7 @@ def main():
             shown.sort(key=lambda r: r["source"] == "total")
             data.write(f"# set {name}, step {step}, {column}\n")
             for i, r in enumerate(shown):
-                label = r["source"] if r["source"] == "total" else f"{r['source']} (line {r['line']})"
-                data.write(f"{i} {r[column]:.17g} {1 if r['source'] == 'total' else 0} \"{gnuplot_text(label)}\"\n")
+                data.write(f"{i} {r[column]:.17g} {1 if r['source'] == 'total' else 0}\n")
             data.write("\n\n")
             panels.append((name, shown))
             print(f"{name} ({step}, {column}):")
@@ -120,27 +122,41 @@ def main():
                 print(f"  {r['source']:<40} {r[column]:>14.6g}")
 
     title = args.title or f"{os.path.basename(os.path.dirname(os.path.abspath(path)))}: end of step '{step}'"
-    height = sum(120 + 32 * len(shown) for _, shown in panels) + 60
+    # each panel as tall as its bars need, stacked from the top
+    heights = [110 + 30 * len(shown) for _, shown in panels]
+    top, bottom_pad = 50, 10
+    height = top + sum(heights) + bottom_pad
     lines = [
         f"set terminal pngcairo size 1100,{height} font 'Sans,11'",
-        f"set output '{png}'",
+        f"set output \"{gnuplot_text(png)}\"",
         "set termoption noenhanced",
-        f"set multiplot layout {len(panels)},1 title \"{gnuplot_text(title)}\"",
+        f"set multiplot title \"{gnuplot_text(title)}\"",
         "set style fill solid 0.8 border -1",
         "set yzeroaxis lt -1 lw 1.5",
         "set grid xtics",
         "set key off",
         "set lmargin 44",
+        "set rmargin 6",
         f"set xlabel \"net force on the set along {args.component} (N): each force plugin alone (orange), their sum (blue)\"",
-        "unset ytics",
         "set ytics nomirror scale 0",
     ]
+    y = height - top
     for k, (name, shown) in enumerate(panels):
+        values = [r[column] for r in shown] + [0.0]
+        lo, hi = min(values), max(values)
+        pad = 0.08 * (hi - lo) if hi > lo else 1.0
+        labels = ", ".join(f"\"{gnuplot_text(r['source'] if r['source'] == 'total' else r['source'] + ' (line ' + r['line'] + ')')}\" {i}"
+                           for i, r in enumerate(shown))
+        y -= heights[k]
         lines += [
+            f"set size 1,{heights[k] / height:.6f}",
+            f"set origin 0,{y / height:.6f}",
             f"set title \"set {gnuplot_text(name)}\"",
+            f"set ytics ({labels})",
             f"set yrange [{len(shown) - 0.5}:-0.5]",
-            f"plot '{data_file}' index {k} using 2:1:(0):2:($1-0.38):($1+0.38):($3 > 0.5 ? 0x1f77b4 : 0xff7f0e):"
-            "yticlabels(4) with boxxyerror lc rgb variable",
+            f"set xrange [{lo - pad:.17g}:{hi + pad:.17g}]",
+            f"plot \"{gnuplot_text(data_file)}\" index {k} using 2:1:(0):2:($1-0.38):($1+0.38):"
+            "($3 > 0.5 ? 0x1f77b4 : 0xff7f0e) with boxxyerror lc rgb variable",
         ]
     lines.append("unset multiplot")
     with open(os.path.join(out, script), "w") as f:

@@ -9,13 +9,14 @@
   and the tests use them). xml_scenarios/README.md lists the choices the
   paper does not fix.
 -->
-<Experiment format="1" name="mtc_parallelepiped_angled" out_dir="runs" damping="${damping}" mass_scaling="${mass_scaling}">
+<Experiment format="1" name="mtc_parallelepiped_angled" out_dir="runs" damping="${damping}" mass_scaling="${mass_scaling}" force_paths="${force_paths}">
   <Param name="angle" value="20" unit="deg" doc="fiber angle to the MTC axis"/>
   <Param name="construction" value="oblique" doc="oblique (the shape sheared along the fibers, every fiber from tendon to tendon) or upright (the shape along z, the fibers a tilted lattice clipped by it: most end on the epimysium of the sides); xml_scenarios/README.md"/>
   <Param name="fibers" value="400" unit="1" doc="number of fibers (400 in the paper)"/>
   <Param name="tendon_width" value="6.7e-3" unit="m" doc="width of the tendons (the paper's 6.7 mm, narrower than the 12.1 mm muscle: the fibers' end zones then localise at the paper's resolution; 12.1e-3 takes that out (measured with the oblique construction); xml_scenarios/README.md, 'Why at the ends')"/>
   <Param name="element_radius" value="0" unit="m" doc="sphere radius (0: half the fiber spacing)"/>
   <Param name="title" value="Parallelepiped, fibers at ${angle} deg (${construction})" doc="plot title"/>
+  <Param name="force_paths" value="" doc="sets whose net force is broken down by force plugin at the end of each step, into force_paths.csv (e.g. tendon_top_whole,fiber_ends_top; empty: none)"/>
   <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>
   <Param name="alpha_max" value="1" unit="1" doc="activation level"/>
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>

@@ -608,6 +608,20 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   experiment->mass_scaling_time_step = root_values["mass_scaling"].real;
   if (experiment->mass_scaling_time_step < 0) reader.fail(root_line, "Experiment", "mass_scaling", "must be >= 0");
   if (experiment->check_every < 1) reader.fail(root_line, "Experiment", "check_every", "must be >= 1");
+  {
+    // "a,,b", "a," or ",": an empty name is a slip, not "no set"; blank: none
+    const std::string& text = root_values["force_paths"].text;
+    if (text.find_first_not_of(" \t\n") != std::string::npos)
+      for (std::size_t start = 0;;) {
+        const std::size_t comma = text.find(',', start);
+        const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        if (item.find_first_not_of(" \t\n") == std::string::npos)
+          reader.fail(root_line, "Experiment", "force_paths",
+                      "an empty set name in '" + text + "' (comma-separated set names; leave it empty for none)");
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+      }
+  }
   for (const std::string& set : Params("Experiment", root_values).list("force_paths")) {
     if (std::find(experiment->force_paths.begin(), experiment->force_paths.end(), set) != experiment->force_paths.end())
       reader.fail(root_line, "Experiment", "force_paths", "'" + set + "' is in the list twice");
@@ -648,13 +662,12 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     std::string element;
   };
   std::vector<Ref> refs;
-  // the root's force_paths may name a set any element makes (the breakdown
-  // is written at the end of each time step, when every builder has run),
-  // and the host writes force_paths.csv
-  for (const std::string& set : experiment->force_paths)
-    refs.push_back({"set", set, "force_paths", std::numeric_limits<std::size_t>::max(), root_line, "Experiment"});
+  // the host writes force_paths.csv; the sets it names are checked below,
+  // against the elements before the first time step (each time step
+  // writes its rows)
   if (!experiment->force_paths.empty()) declared.push_back({"output", "force_paths.csv", 0, root_line, "Experiment (force_paths)"});
   std::size_t order = 1;
+  std::size_t first_timed_order = 0;  // the order of the first element after the first timed step begins
   // plugin elements left out by their if="0", replaced by a comment in the
   // document as run once the file is read
   constexpr std::size_t kLeftOut = static_cast<std::size_t>(-1);
@@ -811,6 +824,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       if (!labels.insert(step.label).second) reader.fail(line, "Step", "label", "label '" + step.label + "' is used twice");
       const std::string duration = v["duration"].text;
       step.timed = !duration.empty();
+      if (step.timed && first_timed_order == 0) first_timed_order = order;
       auto number_of = [&](const std::string& attr, const std::string& text) {
         try {
           return evaluate_number(text);
@@ -905,6 +919,10 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     }
   }
 
+  // the root's force_paths: sets made before the first time step
+  for (const std::string& set : experiment->force_paths)
+    refs.push_back({"set", set, "force_paths", first_timed_order, root_line, "Experiment"});
+
   // 4. references: each must name something made by an earlier element
   for (const auto& ref : refs) {
     const Declared* before = nullptr;
@@ -918,16 +936,24 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       else if (!after) after = &d;
     }
     if (before) continue;
+    const bool root = ref.element == "Experiment";
+    if (after && root)
+      reader.fail(ref.line, ref.element, ref.param,
+                  ref.kind + " '" + ref.name + "' is made by <" + after->element + "> at line " +
+                      std::to_string(after->line) +
+                      ", after the first time step began: the breakdown is written at the end of every time step, "
+                      "so it needs sets made by the build steps before the first one");
     if (after)
       reader.fail(ref.line, ref.element, ref.param,
                   ref.kind + " '" + ref.name + "' is made later, by <" + after->element + "> at line " +
                       std::to_string(after->line) + ": move this element after it");
     const std::string list = name_list(known);
-    const bool anywhere = ref.order == std::numeric_limits<std::size_t>::max();
     reader.fail(ref.line, ref.element, ref.param,
                 "unknown " + ref.kind + " '" + ref.name + "'" + did_you_mean(ref.name, known) +
-                    (list.empty() ? (anywhere ? "; no element defines one" : "; none is defined before this element")
-                                  : (anywhere ? "; defined: " : "; defined before this element: ") + list));
+                    (list.empty() ? (root ? "; no build step before the first time step makes one"
+                                          : "; none is defined before this element")
+                                  : (root ? "; made before the first time step: " : "; defined before this element: ") +
+                                        list));
   }
 
   // 4b. what would clash only once the run has started (and its folder is

@@ -341,7 +341,9 @@ void Simulation::run_time_step(std::size_t index) {
     else if (step.solver == "newton") run_newton(step, lists, rec);
     else run_dynamics(step, lists, rec);
   }
-  write_force_paths(step, lists);
+  // the dynamic loop breaks its last time step's forces down itself (at the
+  // positions they were evaluated at, before the integration)
+  if (step.solver != "dynamic" || !force_paths_written_) write_force_paths(step, lists, context_.time);
   rec.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   record_step_end(rec);
   record_.steps.push_back(rec);
@@ -383,10 +385,20 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
   const int sample_every = record_.timing_sample_every;
   const double t_start = context_.time;
   progress_.begin(step.label, nsteps, t_start, step.duration);
+  force_paths_written_ = false;
   std::uint64_t n = 0;
   for (n = 0; n < nsteps; ++n) {
     StepTimer timer(record_, (context_.step % sample_every) == 0, sample_every);
-    evaluate_forces(lists, timer);
+    if (n + 1 == nsteps && !experiment_.force_paths.empty()) {
+      // Experiment force_paths: the forces of the step's last time step, as
+      // the force plugins left them for the constraints (the positions and
+      // velocities of the hold's reaction), labelled with the step's end
+      // time as the sensors' rows are
+      evaluate_forces(lists, timer, [&] { write_force_paths(step, lists, t_start + step.duration); });
+      force_paths_written_ = true;
+    } else {
+      evaluate_forces(lists, timer);
+    }
     integrate_symplectic_euler(s, dt, step.damping, context_.threads_for(s.size()));
     ++context_.step;
     // exact step ends, no drift from summing dt
@@ -598,11 +610,13 @@ std::string csv_field(const std::string& text) {
 }
 }  // namespace
 
-void Simulation::write_force_paths(const StepSpec& step, const PhaseLists& lists) {
+void Simulation::write_force_paths(const StepSpec& step, const PhaseLists& lists, double time) {
   if (experiment_.force_paths.empty() || options_.run_dir.empty()) return;
   State& s = model_.state();
   const std::vector<double> fx = s.fx, fy = s.fy, fz = s.fz;
   const int threads = context_.threads_for(s.size());
+  // the contact list as the last force evaluation left it, unless the
+  // elements have moved since (a static step's end: they have not)
   contacts_.update(model_, threads);
   StepTimer untimed(record_, false, 1.0);
   untimed.call(lists.pre, lists.pre_rows, context_, &Plugin::pre_force);
@@ -650,7 +664,7 @@ void Simulation::write_force_paths(const StepSpec& step, const PhaseLists& lists
   char buffer[128];
   auto write = [&](const std::string& set, const std::string& source, int line, const std::array<double, 3>& f) {
     out << csv_field(step.label) << ',';
-    std::snprintf(buffer, sizeof buffer, "%.17g", context_.time);
+    std::snprintf(buffer, sizeof buffer, "%.17g", time);
     out << buffer << ',' << csv_field(set) << ',' << csv_field(source) << ',' << line;
     std::snprintf(buffer, sizeof buffer, ",%.17g,%.17g,%.17g\n", f[0], f[1], f[2]);
     out << buffer;
@@ -754,7 +768,7 @@ void Simulation::StepTimer::call(const std::vector<Plugin*>& list, const std::ve
   }
 }
 
-void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
+void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer, const std::function<void()>& before_constraints) {
   stop_if_signalled();  // every time step and relaxation or Newton iteration
   timer.call(lists.begin, lists.begin_rows, context_, &Plugin::begin_step);
   timer.lap(HostPhase::kBeginStep);
@@ -772,6 +786,7 @@ void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer) {
   timer.lap(HostPhase::kPreForce);
   timer.call(lists.force, lists.force_rows, context_, &Plugin::force);
   timer.lap(HostPhase::kForce);
+  if (before_constraints) before_constraints();
   timer.call(lists.post, lists.post_rows, context_, &Plugin::post_force);
   timer.lap(HostPhase::kPostForce);
 }

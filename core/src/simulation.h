@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <set>
 #include <memory>
@@ -191,7 +192,10 @@ class Simulation {
   };
   // one force evaluation as in a time step, without the integration, timed
   // by `timer` (the overload without one times every call: Newton's)
-  void evaluate_forces(const PhaseLists& lists, StepTimer& timer);
+  // (`before_constraints`, if given, runs between the force and the
+  // post_force phases)
+  void evaluate_forces(const PhaseLists& lists, StepTimer& timer,
+                       const std::function<void()>& before_constraints = nullptr);
   void evaluate_forces(const PhaseLists& lists);
   // relax, newton: the elements no constraint prescribes, in index order
   std::vector<Index> free_elements_of(const PhaseLists& lists) const;
@@ -203,11 +207,13 @@ class Simulation {
   // after the last level: the step's time, step and iteration counts
   void end_static_step(const StepSpec& step, double t_start, std::uint64_t iterations, StepRecord& rec);
   std::vector<double> stiffness_per_element(const StepSpec& step) const;
-  // Experiment force_paths: at the end of a time step, the net force on
-  // each listed set from each force plugin alone (the plugins run again,
-  // one at a time, on the final positions), appended to force_paths.csv;
+  // Experiment force_paths: for a time step's end, the net force on each
+  // listed set from each force plugin alone (the plugins run again, one at
+  // a time, on the current positions: a dynamic step's last evaluation, a
+  // static step's equilibrium), appended to force_paths.csv with `time`;
   // the forces are left as they were
-  void write_force_paths(const StepSpec& step, const PhaseLists& lists);
+  void write_force_paths(const StepSpec& step, const PhaseLists& lists, double time);
+  bool force_paths_written_ = false;  // by the dynamic loop, for its step
   void apply_mass_scaling(const StepSpec& step);
   void check_state(const StepSpec& step);
   void record_step_end(StepRecord& rec);

@@ -67,7 +67,9 @@ class BuildEquivalentMTC final : public myodem::Plugin {
   }
 
   void declare(myodem::Declarations& d) const override {
-    for (const char* set : {"tendon_bottom", "tendon_top", "tendon", "fibers", "mtj"}) d.creates_set(set);
+    for (const char* set : {"tendon_bottom", "tendon_top", "tendon", "tendon_bottom_whole", "tendon_top_whole",
+                            "fibers", "fiber_ends_bottom", "fiber_ends_top", "mtj"})
+      d.creates_set(set);
     if (plan_.config.epimysium) d.creates_set("epimysium");
     for (std::size_t k = 0; k < plan_.fiber_count; ++k) d.creates_set("fiber_" + std::to_string(k));
     for (const std::string& f : families()) d.creates_family(f);
@@ -114,7 +116,25 @@ class BuildEquivalentMTC final : public myodem::Plugin {
     model.define_set("tendon_bottom", shifted(layout.tendon_bottom));
     model.define_set("tendon_top", shifted(layout.tendon_top));
     model.define_set("tendon", shifted(layout.tendon));
+    {
+      // each tendon whole: the tendon elements below and above the muscle's
+      // mid-height (the muscle, between the tendons, holds none)
+      double lo = layout.z[layout.tendon_bottom.front()], hi = layout.z[layout.tendon_top.front()];
+      std::vector<Index> whole[2];
+      for (std::uint32_t id : layout.tendon) whole[layout.z[id] > 0.5 * (lo + hi) ? 1 : 0].push_back(base + id);
+      model.define_set("tendon_bottom_whole", std::move(whole[0]));
+      model.define_set("tendon_top_whole", std::move(whole[1]));
+    }
     model.define_set("fibers", shifted(layout.fiber_elements));
+    {
+      std::vector<Index> ends[2];
+      for (const auto& chain : layout.fibers) {
+        ends[0].push_back(base + chain.front());
+        ends[1].push_back(base + chain.back());
+      }
+      model.define_set("fiber_ends_bottom", std::move(ends[0]));
+      model.define_set("fiber_ends_top", std::move(ends[1]));
+    }
     model.define_set("mtj", shifted(layout.mtj));
     if (plan_.config.epimysium) model.define_set("epimysium", shifted(layout.epimysium));
     for (std::size_t k = 0; k < layout.fibers.size(); ++k) {

@@ -771,6 +771,25 @@ TEST(XmlErrors, ForcePathsNameSetsOnceAndOwnTheirFile) {
                      {1, "Experiment", "force_paths", {"unknown set 'fibre'", "did you mean 'fiber'?"}});
   expect_input_error(R"(<Experiment format="1" force_paths="tendon_top, tendon_top">)" + tail,
                      {1, "Experiment", "force_paths", {"'tendon_top' is in the list twice"}});
+  for (const char* slip : {",", "tendon_top,", "tendon_top,,fiber", " , "})
+    expect_input_error(R"(<Experiment format="1" force_paths=")" + std::string(slip) + "\">" + tail,
+                       {1, "Experiment", "force_paths", {"an empty set name in '" + std::string(slip) + "'"}});
+  // a set made by a build step after the first time step does not exist at
+  // that step's end
+  expect_input_error(R"(<Experiment format="1" force_paths="b_tendon_top">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="early" duration="0.001"/>
+  <Step label="build2">
+    <BuildFiber prefix="b_"/>
+  </Step>
+  <Step label="late" duration="0.001"/>
+</Experiment>
+)",
+                     {1, "Experiment", "force_paths",
+                      {"set 'b_tendon_top' is made by <BuildFiber> at line 8, after the first time step began"}});
   expect_input_error(R"(<Experiment format="1" force_paths="fiber">
   <Step label="build">
     <BuildFiber/>

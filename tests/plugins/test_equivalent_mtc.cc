@@ -99,7 +99,8 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
   const int lines = static_cast<int>(model.fibers().size());
 
   // named sets, all non-empty; fiber_<k> is fiber k
-  for (const char* name : {"tendon_bottom", "tendon_top", "tendon", "fibers", "epimysium", "mtj"}) {
+  for (const char* name : {"tendon_bottom", "tendon_top", "tendon", "tendon_bottom_whole", "tendon_top_whole",
+                           "fibers", "fiber_ends_bottom", "fiber_ends_top", "epimysium", "mtj"}) {
     ASSERT_TRUE(model.has_set(name)) << name;
     EXPECT_FALSE(model.set(name).empty()) << name;
   }
@@ -108,6 +109,27 @@ TEST_P(EquivalentMTC, BuildsTheNominalGeometry) {
     ASSERT_TRUE(model.has_set(name)) << name;
     EXPECT_EQ(model.set(name), model.fibers()[k]) << name;
     EXPECT_GE(model.fibers()[k].size(), 2u);
+    EXPECT_EQ(model.set("fiber_ends_bottom")[k], model.fibers()[k].front()) << k;
+    EXPECT_EQ(model.set("fiber_ends_top")[k], model.fibers()[k].back()) << k;
+  }
+  EXPECT_EQ(model.set("fiber_ends_bottom").size(), model.fibers().size());
+  // the whole tendons split the tendon elements, each holds its grip, and
+  // no tendon bond joins them
+  {
+    std::vector<int> side(n, -1);
+    for (int t = 0; t < 2; ++t)
+      for (Index i : model.set(t == 0 ? "tendon_bottom_whole" : "tendon_top_whole")) {
+        EXPECT_EQ(side[i], -1) << "element " << i << " in both whole tendons";
+        side[i] = t;
+      }
+    for (Index i : model.set("tendon")) EXPECT_NE(side[i], -1) << "tendon element " << i << " in neither";
+    EXPECT_EQ(model.set("tendon_bottom_whole").size() + model.set("tendon_top_whole").size(),
+              model.set("tendon").size());
+    for (Index i : model.set("tendon_bottom")) EXPECT_EQ(side[i], 0);
+    for (Index i : model.set("tendon_top")) EXPECT_EQ(side[i], 1);
+    const BondFamily& tendon = model.find_bond_family("tendon");
+    for (std::size_t b = 0; b < tendon.size(); ++b)
+      EXPECT_EQ(side[tendon.first[b]], side[tendon.second[b]]) << "tendon bond " << b << " joins the two tendons";
   }
   for (const char* f : kFamilies) {
     ASSERT_TRUE(model.has_bond_family(f)) << f;

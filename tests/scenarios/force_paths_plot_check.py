@@ -9,7 +9,8 @@
    digits; the whole top tendon's total is minus the hold's reaction
    (force.csv) within 1e-3 N (the relaxation leaves up to 1e-4 N on each
    free element).
-2. --step stretch --component x draws that step instead, into its own file.
+2. --step stretch --component x draws that step instead, into its own file;
+   a step label with a quote and a slash gets a file name of its own.
 3. A run folder without force_paths.csv, an unknown step and a file that
    is not a force_paths.csv are refused with exit 2 and a message naming
    what is wrong.
@@ -57,6 +58,7 @@ def main():
         check(f.read(8) == b"\x89PNG\r\n\x1a\n", f"{png} is not a PNG")
     rows = list(csv.DictReader(open(os.path.join(run, "force_paths.csv"))))
     panels = open(os.path.join(run, "force_paths_activate_z.dat")).read().strip().split("\n\n\n")
+    gp = open(os.path.join(run, "force_paths_activate_z.gp")).read()
     check(len(panels) == 2, f"{len(panels)} panels, expected 2")
     for panel, name in zip(panels, ["tendon_top_whole", "fiber_ends_top"]):
         lines = panel.strip().split("\n")
@@ -67,12 +69,13 @@ def main():
         got = lines[1:]
         check(len(got) == len(wanted), f"{name}: {len(got)} bars, expected {len(wanted)}")
         for i, (line, r) in enumerate(zip(got, wanted)):
-            index, value, is_total, label = line.split(" ", 3)
+            index, value, is_total = line.split(" ")
             check(int(index) == i, f"{name}: bar {i} numbered {index}")
             check(float(value) == float(r["fz [N]"]), f"{name}: {r['source']}: {value} against {r['fz [N]']}")
             check((is_total == "1") == (r["source"] == "total"), f"{name}: {r['source']} total flag {is_total}")
-            check(r["source"] in label, f"{name}: label {label} for {r['source']}")
-        check(got[-1].split(" ", 3)[3] == '"total"', f"{name}: the total is not last")
+            label = "total" if r["source"] == "total" else f"{r['source']} (line {r['line']})"
+            check(f'"{label}" {i}' in gp, f"{name}: no tick label {label!r} at bar {i} in the script")
+        check(got[-1].split(" ")[2] == "1", f"{name}: the total is not last")
         if name == "tendon_top_whole":
             check(len(got) < len(mine), "no plugin left out of the tendon's panel (the fibers' own do not touch it)")
     reaction = float(list(csv.DictReader(open(os.path.join(run, "force.csv"))))[-1]["hold.reaction [N]"])
@@ -86,6 +89,19 @@ def main():
                           capture_output=True, text=True)
     check(done.returncode == 0, f"--step stretch failed: {done.stderr}")
     check(os.path.isfile(os.path.join(run, "force_paths_stretch_x.png")), "no force_paths_stretch_x.png")
+
+    # a step label with a quote and a slash: a file name of its own, the
+    # label shown as it is (the CSV's quoting read back)
+    odd = os.path.join(args.work, "odd")
+    os.makedirs(odd)
+    with open(os.path.join(run, "force_paths.csv"), newline="") as f, \
+            open(os.path.join(odd, "force_paths.csv"), "w", newline="") as g:
+        writer = csv.writer(g)
+        for cells in csv.reader(f):
+            writer.writerow([("it's/\"odd\"" if cells[0] == "stretch" else cells[0])] + cells[1:])
+    done = subprocess.run([sys.executable, script, odd, "--step", "it's/\"odd\""], capture_output=True, text=True)
+    check(done.returncode == 0, f"an odd step label: {done.stderr}")
+    check(os.path.isfile(os.path.join(odd, "force_paths_it_s__odd__z.png")), f"no chart for the odd label: {os.listdir(odd)}")
 
     # 3. refusals
     empty = os.path.join(args.work, "empty")

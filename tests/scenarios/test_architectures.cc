@@ -204,7 +204,7 @@ TEST(Architectures, PennateStructuredNumberingGivesTheSameForce) {
 // tolerance (1e-4 N an element), nearly all of it through the MTJ
 // (measured 2026-12-24: 5.156 N of 5.102 N; the tendon-epimysium links
 // -0.055 N), nothing from the fibers' own springs; and asking for the split
-// changes no result (the same bits).
+// changes no result (the same bits), with the dynamic solver too.
 TEST(Architectures, ForcePathsSplitTheHoldsReactionByPlugin) {
   std::map<std::string, std::string> overrides = {
       {"fibers", "24"},       {"element_radius", "1e-3"},      {"aponeurosis_layers", "1"},
@@ -261,6 +261,37 @@ TEST(Architectures, ForcePathsSplitTheHoldsReactionByPlugin) {
   EXPECT_EQ(top.at("ActiveFiberLaw family=fiber")[2], 0.0);
   // at 0% strain nothing pulls before the activation
   for (const auto& [source, f] : rows[{"stretch", "tendon_top_whole"}]) EXPECT_NEAR(f[2], 0.0, 1e-9) << source;
+
+  // The dynamic solver: the split is of the last time step's forces, before
+  // the integration moves the elements, so the grip's total is minus the
+  // reaction the hold took from the same forces, and every quantity of every
+  // step (ActiveFiberLaw's mean force and SphereContact's pairs among them,
+  // which the plugins publish from their last call) is the same bits with
+  // and without it (a short stretch to +5% and a short ramp: 0.6 s each)
+  overrides = {{"fibers", "24"},      {"element_radius", "1e-3"},      {"aponeurosis_layers", "1"},
+               {"finger_length", "1"}, {"strain", "0.05"},              {"stretch_duration", "0.004"},
+               {"settle", "0.002"},    {"ramp_duration", "0.004"},      {"solver", "dynamic"}};
+  test::TempDir dynamic_plain{"force_paths_dynamic_plain"}, dynamic_split{"force_paths_dynamic_split"};
+  auto a = test::run_experiment(test::scenario("pennate_mtc.xml"), overrides, dynamic_plain / "run");
+  overrides["force_paths"] = "tendon_top";
+  auto b = test::run_experiment(test::scenario("pennate_mtc.xml"), overrides, dynamic_split / "run");
+  ASSERT_EQ(b.record().status, "completed") << b.record().message;
+  ASSERT_EQ(a.record().steps.size(), b.record().steps.size());
+  for (std::size_t k = 0; k < a.record().steps.size(); ++k)
+    EXPECT_EQ(a.record().steps[k].quantities, b.record().steps[k].quantities) << a.record().steps[k].label;
+  std::istringstream dynamic_in(test::read_text(dynamic_split / "run" / "force_paths.csv"));
+  std::map<std::string, double> grip_total;
+  while (std::getline(dynamic_in, line)) {
+    std::vector<std::string> cells;
+    std::istringstream fields(line);
+    for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+    if (cells.size() == 8 && cells[3] == "total") grip_total[cells[0]] = std::stod(cells[7]);
+  }
+  for (const char* step : {"stretch", "activate"}) {
+    const double r = b.final(step, "hold.reaction");
+    EXPECT_GT(r, 1.0) << step;
+    EXPECT_NEAR(grip_total[step], -r, 1e-12 * r) << step;
+  }
 }
 
 }  // namespace
