@@ -786,7 +786,10 @@ void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer, cons
   timer.lap(HostPhase::kPreForce);
   timer.call(lists.force, lists.force_rows, context_, &Plugin::force);
   timer.lap(HostPhase::kForce);
-  if (before_constraints) before_constraints();
+  if (before_constraints) {
+    before_constraints();
+    timer.lap(HostPhase::kChecks);  // a diagnostic, not the constraints' time
+  }
   timer.call(lists.post, lists.post_rows, context_, &Plugin::post_force);
   timer.lap(HostPhase::kPostForce);
 }
