@@ -9,8 +9,10 @@ axis), and the total.
 
 force_paths.csv is written by a run whose <Experiment> has force_paths="SETS"
 (pennate_mtc.xml: --set force_paths=tendon_top_whole,fiber_ends_top): at
-the end of each time step, the net force each force plugin alone applies
-to each set's elements (README.md, "Experiment files"). A plugin whose
+the end of each time step (and of each load level of a relaxation or
+Newton step), the net force each force plugin alone applies to each set's
+elements (README.md, "Experiment files"). The chart shows a step's end,
+or with --time the level nearest that time. A plugin whose
 force on a set is below --hide (default 1e-6 of the set's largest bar) is
 left out of that panel, so the families that do not touch it take no room.
 
@@ -67,6 +69,8 @@ def main():
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("source", help="a run folder holding force_paths.csv, or the file itself")
     parser.add_argument("--step", help="the step whose end is shown (default: the file's last)")
+    parser.add_argument("--time", type=float,
+                        help="a static step's rows nearest this time (s; default: the step's last, its end)")
     parser.add_argument("--component", choices=sorted(COMPONENTS), default="z",
                         help="the force component shown (default z, the MTC axis of the scenarios)")
     parser.add_argument("--hide", type=float, default=1e-6,
@@ -92,6 +96,11 @@ def main():
     if step not in steps:
         fail(f"{path}: no step '{step}' (its steps: {', '.join(steps)})")
     rows = [r for r in rows if r["step_label"] == step]
+    # a static step writes its rows at every converged load level: the
+    # last one, or the one nearest --time
+    times = sorted({r["time [s]"] for r in rows})
+    when = times[-1] if args.time is None else min(times, key=lambda t: abs(t - args.time))
+    rows = [r for r in rows if r["time [s]"] == when]
     column = COMPONENTS[args.component]
     sets = []
     for row in rows:
@@ -102,7 +111,7 @@ def main():
     os.makedirs(out, exist_ok=True)
     # the step's label in a file name: letters, digits, '-', '.' and '_' kept
     safe = "".join(c if c.isalnum() or c in "-._" else "_" for c in step)
-    stem = f"force_paths_{safe}_{args.component}"
+    stem = f"force_paths_{safe}_{args.component}" + ("" if when == times[-1] else f"_t{when:g}")
     data_file, script, png = stem + ".dat", stem + ".gp", stem + ".png"
     panels = []
     with open(os.path.join(out, data_file), "w") as data:
@@ -112,7 +121,7 @@ def main():
             shown = [r for r in mine if r["source"] == "total" or abs(r[column]) > args.hide * largest]
             # the plugins in the file's order (the experiment's), the total last
             shown.sort(key=lambda r: r["source"] == "total")
-            data.write(f"# set {name}, step {step}, {column}\n")
+            data.write(f"# set {name}, step {step}, t = {when:.17g} s, {column}\n")
             for i, r in enumerate(shown):
                 data.write(f"{i} {r[column]:.17g} {1 if r['source'] == 'total' else 0}\n")
             data.write("\n\n")
@@ -121,7 +130,9 @@ def main():
             for r in shown:
                 print(f"  {r['source']:<40} {r[column]:>14.6g}")
 
-    title = args.title or f"{os.path.basename(os.path.dirname(os.path.abspath(path)))}: end of step '{step}'"
+    run_name = os.path.basename(os.path.dirname(os.path.abspath(path)))
+    title = args.title or (f"{run_name}: end of step '{step}'" if when == times[-1]
+                           else f"{run_name}: step '{step}' at t = {when:g} s")
     # each panel as tall as its bars need, stacked from the top
     heights = [110 + 30 * len(shown) for _, shown in panels]
     top, bottom_pad = 50, 10

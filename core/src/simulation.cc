@@ -341,9 +341,11 @@ void Simulation::run_time_step(std::size_t index) {
     else if (step.solver == "newton") run_newton(step, lists, rec);
     else run_dynamics(step, lists, rec);
   }
-  // the dynamic loop breaks its last time step's forces down itself (at the
-  // positions they were evaluated at, before the integration)
-  if (step.solver != "dynamic" || !force_paths_written_) write_force_paths(step, lists, context_.time);
+  // force_paths: the dynamic loop breaks its last time step's forces down
+  // itself (at the positions they were evaluated at, before the
+  // integration), the static solvers each converged level (end_level); a
+  // dynamic step a sensor stopped early, here
+  if (step.solver == "dynamic" && !force_paths_written_) write_force_paths(step.label, lists, context_.time);
   rec.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   record_step_end(rec);
   record_.steps.push_back(rec);
@@ -394,7 +396,7 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
       // the force plugins left them for the constraints (the positions and
       // velocities of the hold's reaction), labelled with the step's end
       // time as the sensors' rows are
-      evaluate_forces(lists, timer, [&] { write_force_paths(step, lists, t_start + step.duration); });
+      evaluate_forces(lists, timer, [&] { write_force_paths(step.label, lists, t_start + step.duration); });
       force_paths_written_ = true;
     } else {
       evaluate_forces(lists, timer);
@@ -610,7 +612,7 @@ std::string csv_field(const std::string& text) {
 }
 }  // namespace
 
-void Simulation::write_force_paths(const StepSpec& step, const PhaseLists& lists, double time) {
+void Simulation::write_force_paths(const std::string& label, const PhaseLists& lists, double time) {
   if (experiment_.force_paths.empty() || options_.run_dir.empty()) return;
   State& s = model_.state();
   const std::vector<double> fx = s.fx, fy = s.fy, fz = s.fz;
@@ -663,7 +665,7 @@ void Simulation::write_force_paths(const StepSpec& step, const PhaseLists& lists
   if (fresh) out << "step_label,time [s],set,source,line,fx [N],fy [N],fz [N]\n";
   char buffer[128];
   auto write = [&](const std::string& set, const std::string& source, int line, const std::array<double, 3>& f) {
-    out << csv_field(step.label) << ',';
+    out << csv_field(label) << ',';
     std::snprintf(buffer, sizeof buffer, "%.17g", time);
     out << buffer << ',' << csv_field(set) << ',' << csv_field(source) << ',' << line;
     std::snprintf(buffer, sizeof buffer, ",%.17g,%.17g,%.17g\n", f[0], f[1], f[2]);
@@ -705,6 +707,7 @@ void Simulation::end_level(const PhaseLists& lists, int level) {
   std::fill(s.vz.begin(), s.vz.end(), 0.0);
   StepTimer untimed(record_, false, 1.0);
   untimed.call(lists.end, lists.end_rows, context_, &Plugin::end_of_step);
+  write_force_paths(context_.step_label, lists, context_.time);
   progress_.level_done(static_cast<std::uint64_t>(level), context_.time);
 }
 

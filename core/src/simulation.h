@@ -207,12 +207,12 @@ class Simulation {
   // after the last level: the step's time, step and iteration counts
   void end_static_step(const StepSpec& step, double t_start, std::uint64_t iterations, StepRecord& rec);
   std::vector<double> stiffness_per_element(const StepSpec& step) const;
-  // Experiment force_paths: for a time step's end, the net force on each
-  // listed set from each force plugin alone (the plugins run again, one at
-  // a time, on the current positions: a dynamic step's last evaluation, a
-  // static step's equilibrium), appended to force_paths.csv with `time`;
-  // the forces are left as they were
-  void write_force_paths(const StepSpec& step, const PhaseLists& lists, double time);
+  // Experiment force_paths: the net force on each listed set from each
+  // force plugin alone (the plugins run again, one at a time, on the
+  // current positions: a dynamic step's last evaluation, a static step's
+  // converged level), appended to force_paths.csv with the step's `label`
+  // and `time`; the forces are left as they were
+  void write_force_paths(const std::string& label, const PhaseLists& lists, double time);
   bool force_paths_written_ = false;  // by the dynamic loop, for its step
   void apply_mass_scaling(const StepSpec& step);
   void check_state(const StepSpec& step);

@@ -9,7 +9,8 @@
    digits; the whole top tendon's total is minus the hold's reaction
    (force.csv) within 1e-3 N (the relaxation leaves up to 1e-4 N on each
    free element).
-2. --step stretch --component x draws that step instead, into its own file;
+2. --step stretch --component x draws that step instead, into its own file,
+   --time a relaxation level's rows (the nearest level) into one of its own;
    a step label with a quote and a slash gets a file name of its own.
 3. A run folder without force_paths.csv, an unknown step and a file that
    is not a force_paths.csv are refused with exit 2 and a message naming
@@ -62,8 +63,9 @@ def main():
     check(len(panels) == 2, f"{len(panels)} panels, expected 2")
     for panel, name in zip(panels, ["tendon_top_whole", "fiber_ends_top"]):
         lines = panel.strip().split("\n")
-        check(lines[0] == f"# set {name}, step activate, fz [N]", f"panel header {lines[0]!r}")
-        mine = [r for r in rows if r["step_label"] == "activate" and r["set"] == name]
+        last = max(float(r["time [s]"]) for r in rows if r["step_label"] == "activate")
+        check(lines[0] == f"# set {name}, step activate, t = {last:.17g} s, fz [N]", f"panel header {lines[0]!r}")
+        mine = [r for r in rows if r["step_label"] == "activate" and r["set"] == name and float(r["time [s]"]) == last]
         largest = max(abs(float(r["fz [N]"])) for r in mine)
         wanted = [r for r in mine if r["source"] == "total" or abs(float(r["fz [N]"])) > 1e-6 * largest]
         got = lines[1:]
@@ -80,7 +82,7 @@ def main():
             check(len(got) < len(mine), "no plugin left out of the tendon's panel (the fibers' own do not touch it)")
     reaction = float(list(csv.DictReader(open(os.path.join(run, "force.csv"))))[-1]["hold.reaction [N]"])
     total = [float(r["fz [N]"]) for r in rows
-             if r["step_label"] == "activate" and r["set"] == "tendon_top_whole" and r["source"] == "total"][0]
+             if r["step_label"] == "activate" and r["set"] == "tendon_top_whole" and r["source"] == "total"][-1]
     check(abs(total + reaction) < 1e-3, f"whole top tendon {total} N against the reaction {reaction} N")
     check(f"chart: {png}" in done.stdout, f"the chart's path is not printed: {done.stdout}")
 
@@ -89,6 +91,15 @@ def main():
                           capture_output=True, text=True)
     check(done.returncode == 0, f"--step stretch failed: {done.stderr}")
     check(os.path.isfile(os.path.join(run, "force_paths_stretch_x.png")), "no force_paths_stretch_x.png")
+
+    # --time: a relaxation level's rows, the one nearest the time, in a file of its own
+    levels = sorted({float(r["time [s]"]) for r in rows if r["step_label"] == "activate"})
+    check(len(levels) == 4, f"the activation's levels: {levels}")
+    done = subprocess.run([sys.executable, script, run, "--time", str(levels[0] + 1e-4)], capture_output=True, text=True)
+    check(done.returncode == 0, f"--time failed: {done.stderr}")
+    first = os.path.join(run, f"force_paths_activate_z_t{levels[0]:g}.dat")
+    check(os.path.isfile(first), f"no {first}: {os.listdir(run)}")
+    check(f"t = {levels[0]:.17g} s" in open(first).read(), f"{first} is not of the first level")
 
     # a step label with a quote and a slash: a file name of its own, the
     # label shown as it is (the CSV's quoting read back)

@@ -203,8 +203,10 @@ TEST(Architectures, PennateStructuredNumberingGivesTheSameForce) {
 // that); each whole tendon receives the reaction within the relaxation's
 // tolerance (1e-4 N an element), nearly all of it through the MTJ
 // (measured 2026-12-24: 5.156 N of 5.102 N; the tendon-epimysium links
-// -0.055 N), nothing from the fibers' own springs; and asking for the split
-// changes no result (the same bits), with the dynamic solver too.
+// -0.055 N), nothing from the fibers' own springs; a static step writes
+// its rows at every converged load level, the grip's total minus that
+// level's reaction; and asking for the split changes no result (the same
+// bits), with the dynamic solver too.
 TEST(Architectures, ForcePathsSplitTheHoldsReactionByPlugin) {
   std::map<std::string, std::string> overrides = {
       {"fibers", "24"},       {"element_radius", "1e-3"},      {"aponeurosis_layers", "1"},
@@ -223,6 +225,8 @@ TEST(Architectures, ForcePathsSplitTheHoldsReactionByPlugin) {
 
   // (step, set) -> source -> (fx, fy, fz)
   std::map<std::pair<std::string, std::string>, std::map<std::string, std::vector<double>>> rows;
+  std::map<double, double> grip_by_time;  // the grip's total z by the rows' time
+  std::size_t data_lines = 0;
   std::istringstream in(test::read_text(split_dir / "run" / "force_paths.csv"));
   std::string line;
   ASSERT_TRUE(std::getline(in, line));
@@ -232,9 +236,32 @@ TEST(Architectures, ForcePathsSplitTheHoldsReactionByPlugin) {
     std::istringstream fields(line);
     for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
     ASSERT_EQ(cells.size(), 8u) << line;
+    // a level's rows replace the level before's: the map keeps each step's last
     rows[{cells[0], cells[2]}][cells[3]] = {std::stod(cells[5]), std::stod(cells[6]), std::stod(cells[7])};
+    if (cells[2] == "tendon_top" && cells[3] == "total") grip_by_time[std::stod(cells[1])] = std::stod(cells[7]);
+    ++data_lines;
   }
   ASSERT_EQ(rows.size(), 6u) << "2 steps x 3 sets";
+  // a row for each converged load level (4 a step), as ForceSensor samples
+  // them: the grip's total is minus that level's reaction
+  EXPECT_EQ(data_lines, 2u * 4u * 3u * 10u);
+  {
+    std::istringstream sensor(test::read_text(split_dir / "run" / "force.csv"));
+    std::string row;
+    std::getline(sensor, row);  // header: time [s],step,step_label,hold.reaction [N],...
+    std::size_t levels = 0;
+    while (std::getline(sensor, row)) {
+      std::vector<std::string> cells;
+      std::istringstream fields(row);
+      for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+      ASSERT_GE(cells.size(), 4u) << row;
+      const double time = std::stod(cells[0]), level_reaction = std::stod(cells[3]);
+      ASSERT_TRUE(grip_by_time.count(time)) << "no force_paths rows at t = " << time;
+      EXPECT_NEAR(grip_by_time[time], -level_reaction, 1e-9 * std::abs(level_reaction) + 1e-12) << time;
+      ++levels;
+    }
+    EXPECT_EQ(levels, grip_by_time.size());
+  }
   for (const auto& [where, sources] : rows) {
     // the 9 force plugins of pennate_mtc.xml (7 BondSprings, SphereContact,
     // ActiveFiberLaw) and the total
