@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
   check->add_flag("--xml", check_xml, "print the experiment as it would run (after ${} substitution), not the summary");
 
   auto* plugins = app.add_subcommand("plugins", "list the plugins found, one line each");
-  auto* describe = app.add_subcommand("describe", "print a plugin's parameters (type, unit, default, doc)");
+  auto* describe = app.add_subcommand("describe", "print a plugin's parameters (type, unit, default, doc), or an element's of the file (Experiment, Step, ...)");
   std::string describe_name;
   describe->add_option("name", describe_name, "plugin name")->required();
   auto* schema = app.add_subcommand("schema", "write the XSD of experiment files for all plugins found");
@@ -234,8 +234,16 @@ int main(int argc, char** argv) {
     if (*describe) {
       const PluginDescriptor* d = registry.find(describe_name);
       if (!d) {
-        std::fprintf(stderr, "myodem: no plugin '%s'%s; `myodem plugins` lists them\n", describe_name.c_str(),
-                     did_you_mean(describe_name, registry.names()).c_str());
+        for (const HostElement& e : host_elements())
+          if (e.name == describe_name) {
+            std::fputs(describe_host_element(e).c_str(), stdout);
+            return kOk;
+          }
+        std::vector<std::string> names = registry.names();
+        for (const HostElement& e : host_elements()) names.push_back(e.name);
+        std::fprintf(stderr, "myodem: no plugin or element '%s'%s; `myodem plugins` lists the plugins, and "
+                     "Experiment, Param, Step, SweepTable, Column and SweepPlot are the file's own elements\n",
+                     describe_name.c_str(), did_you_mean(describe_name, names).c_str());
         return kBadInput;
       }
       std::fputs(describe_plugin(*d).c_str(), stdout);

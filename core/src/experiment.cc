@@ -135,7 +135,7 @@ const std::vector<HostElement>& host_elements() {
                   real_param("damping", "0", "1/s", "global viscous damping: dv/dt += -damping*v"),
                   int_param("check_every", "100", "steps between NaN and runaway checks"),
                   real_param("mass_scaling", "0", "s", "raise element masses so the stable time step is at least this (0: physical masses)"),
-                  string_param("force_paths", "", "sets (comma-separated) whose net force is broken down by force plugin at the end of each time step, into force_paths.csv"),
+                  string_param("force_paths", "", "sets (comma-separated) whose net force is broken down by force plugin at the end of each time step and converged load level, into force_paths.csv"),
                   string_param("plugin_path", "", "extra plugin folders or files, ':'-separated, relative to this file")}});
     e.push_back({"Param", "A named value, used as ${name} in any attribute; --set name=value overrides it.",
                  {required_string("name", "parameter name"),

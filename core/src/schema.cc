@@ -91,19 +91,13 @@ std::string experiment_schema(const PluginRegistry& registry) {
   return out.str();
 }
 
-std::string describe_plugin(const PluginDescriptor& d) {
-  std::ostringstream out;
-  out << d.name << " — " << d.summary << "\n";
-  out << "library: " << d.library << "\nphases:";
-  for (Phase p : {kBuild, kBeginStep, kPreForce, kForce, kPostForce, kEndOfStep})
-    if (d.phases & p) out << ' ' << phase_name(p);
-  if (d.phases == 0) out << " none (runs in init and finish only)";
-  out << "\n\n";
-  if (!d.doc.empty()) out << d.doc << "\n\n";
-  out << "parameters:\n";
+namespace {
+// "parameters:" and one entry per parameter: name, type, unit, default, doc
+void parameter_table(std::ostringstream& out, const std::string& heading, const std::vector<ParamSpec>& params) {
+  out << heading << ":\n";
   std::size_t width = 4;
-  for (const auto& p : d.params) width = std::max(width, p.name.size());
-  for (const auto& p : d.params) {
+  for (const auto& p : params) width = std::max(width, p.name.size());
+  for (const auto& p : params) {
     std::string type = to_string(p.type);
     if (p.type == ParamType::Choice) {
       type += " {";
@@ -116,8 +110,29 @@ std::string describe_plugin(const PluginDescriptor& d) {
     out << "  " << (p.required ? "required" : "default: " + (p.default_value.empty() ? "\"\"" : p.default_value)) << "\n";
     out << "  " << std::string(width + 2, ' ') << p.doc << "\n";
   }
+}
+}  // namespace
+
+std::string describe_plugin(const PluginDescriptor& d) {
+  std::ostringstream out;
+  out << d.name << " — " << d.summary << "\n";
+  out << "library: " << d.library << "\nphases:";
+  for (Phase p : {kBuild, kBeginStep, kPreForce, kForce, kPostForce, kEndOfStep})
+    if (d.phases & p) out << ' ' << phase_name(p);
+  if (d.phases == 0) out << " none (runs in init and finish only)";
+  out << "\n\n";
+  if (!d.doc.empty()) out << d.doc << "\n\n";
+  parameter_table(out, "parameters", d.params);
   out << "\nand, as every plugin element, if=\"expression\": the element is left out when it is 0 (e.g. "
          "if=\"${pictures}\")\n";
+  return out.str();
+}
+
+std::string describe_host_element(const HostElement& e) {
+  std::ostringstream out;
+  out << e.name << " — an element of the experiment file itself (not a plugin)\n\n" << e.doc << "\n\n";
+  if (e.attributes.empty()) out << "attributes: none\n";
+  else parameter_table(out, "attributes", e.attributes);
   return out.str();
 }
 

@@ -381,11 +381,30 @@ TEST(Cli, CheckValidatesAndSaysWhatWouldRun) {
 TEST(Cli, DescribeUnknownPluginFails) {
   std::string output;
   EXPECT_EQ(test::run_myodem("describe Nope", &output), 2) << output;
-  EXPECT_NE(output.find("no plugin 'Nope'"), std::string::npos) << output;
+  EXPECT_NE(output.find("no plugin or element 'Nope'"), std::string::npos) << output;
   EXPECT_NE(output.find("myodem plugins"), std::string::npos) << output;
-  // a near miss gets the nearest name
+  // a near miss gets the nearest name, a plugin's or the file's own element's
   EXPECT_EQ(test::run_myodem("describe BondSprng", &output), 2) << output;
   EXPECT_NE(output.find("did you mean 'BondSpring'"), std::string::npos) << output;
+  EXPECT_EQ(test::run_myodem("describe Stp", &output), 2) << output;
+  EXPECT_NE(output.find("did you mean 'Step'"), std::string::npos) << output;
+}
+
+// The file's own elements are described like plugins: their attributes with
+// type, unit, default and doc (here the Experiment's, from the same table
+// the reader and the schema use)
+TEST(Cli, DescribeAnElementOfTheFile) {
+  std::string output;
+  ASSERT_EQ(test::run_myodem("describe Experiment", &output), 0) << output;
+  for (const char* part : {"Experiment — an element of the experiment file itself (not a plugin)", "attributes:\n",
+                           "  mass_scaling   real  [s]  default: 0\n", "  force_paths    string  default: \"\"\n",
+                           "into force_paths.csv"})
+    EXPECT_NE(output.find(part), std::string::npos) << part << "\n" << output;
+  ASSERT_EQ(test::run_myodem("describe Step", &output), 0) << output;
+  EXPECT_NE(output.find("  solver "), std::string::npos) << output;
+  EXPECT_NE(output.find("{dynamic|relax|newton}"), std::string::npos) << output;
+  ASSERT_EQ(test::run_myodem("describe SweepTable", &output), 0) << output;
+  EXPECT_NE(output.find("attributes: none"), std::string::npos) << output;
 }
 
 void collect_errors(void* user, const xmlError* error) {
