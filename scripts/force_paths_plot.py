@@ -6,13 +6,16 @@ axis), and the total.
   python3 scripts/force_paths_plot.py RUN_FOLDER
   python3 scripts/force_paths_plot.py RUN_FOLDER --step stretch --component x
   python3 scripts/force_paths_plot.py path/to/force_paths.csv --out DIR
+  python3 scripts/force_paths_plot.py RUN_FOLDER --series     # against time
 
 force_paths.csv is written by a run whose <Experiment> has force_paths="SETS"
 (pennate_mtc.xml: --set force_paths=tendon_top_whole,fiber_ends_top): at
 the end of each time step (and of each load level of a relaxation or
 Newton step), the net force each force plugin alone applies to each set's
 elements (README.md, "Experiment files"). The chart shows a step's end,
-or with --time the level nearest that time. A plugin whose
+or with --time the level nearest that time; with --series, each plugin's
+force on each set against time over the step's rows (a line a plugin,
+the total dashed), into force_paths_series_<step>_<component>.png. A plugin whose
 force on a set is below --hide (default 1e-6 of the set's largest bar) is
 left out of that panel, so the families that do not touch it take no room.
 
@@ -29,6 +32,9 @@ import subprocess
 import sys
 
 COMPONENTS = {"x": "fx [N]", "y": "fy [N]", "z": "fz [N]"}
+# ten distinct colours (matplotlib's tab10), one per plugin
+PALETTE = ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22",
+           "#17becf"]
 HEADER = ["step_label", "time [s]", "set", "source", "line", "fx [N]", "fy [N]", "fz [N]"]
 
 
@@ -64,6 +70,73 @@ def gnuplot_text(text):
     return text.replace("\\", "\\\\").replace('"', '\\"')
 
 
+def run_gnuplot(out, script, png, data_file):
+    try:
+        subprocess.run(["gnuplot", script], cwd=out, check=True)
+    except (OSError, subprocess.CalledProcessError) as e:
+        fail(f"no chart (gnuplot: {e}); the data are in {os.path.join(out, data_file)}")
+    print(f"chart: {os.path.join(out, png)}")
+
+
+def draw_series(rows, step, column, component, hide, out, stem, title):
+    """One panel per set: each plugin's force on it against the time of the
+    step's rows (a static step's load levels), the total dashed."""
+    sets, sources = [], {}
+    for r in rows:
+        if r["set"] not in sets:
+            sets.append(r["set"])
+            sources[r["set"]] = []
+        if r["source"] not in sources[r["set"]]:
+            sources[r["set"]].append(r["source"])
+    times = sorted({r["time [s]"] for r in rows})
+    data_file, script, png = stem + ".dat", stem + ".gp", stem + ".png"
+    value = {(r["set"], r["source"], r["time [s]"]): r[column] for r in rows}
+    line_of = {(r["set"], r["source"]): r["line"] for r in rows}
+    panels = []
+    with open(os.path.join(out, data_file), "w") as data:
+        for name in sets:
+            largest = max(abs(value.get((name, src, t), 0.0)) for src in sources[name] for t in times)
+            shown = [src for src in sources[name]
+                     if src == "total" or max(abs(value.get((name, src, t), 0.0)) for t in times) > hide * largest]
+            shown.sort(key=lambda src: src == "total")
+            data.write(f"# set {name}, step {step}, {column}: time, then {', '.join(shown)}\n")
+            for t in times:
+                data.write(f"{t:.17g} " + " ".join(f"{value.get((name, src, t), float('nan')):.17g}" for src in shown) + "\n")
+            data.write("\n\n")
+            panels.append((name, shown))
+            print(f"{name} ({step}, {column}), at {len(times)} times from {times[0]:g} to {times[-1]:g} s")
+    panel_height = 330
+    height = 50 + panel_height * len(panels)
+    lines = [
+        f"set terminal pngcairo size 1100,{height} font 'Sans,11'",
+        f"set output \"{gnuplot_text(png)}\"",
+        "set termoption noenhanced",
+        f"set multiplot layout {len(panels)},1 title \"{gnuplot_text(title)}\"",
+        "set grid",
+        "set key outside right top",
+        "set xzeroaxis lt -1",
+        "set xlabel \"time (s)\"",
+        f"set ylabel \"net force on the set along {component} (N)\"",
+    ]
+    # one colour per plugin in every panel
+    every = []
+    for name in sets:
+        every += [src for src in sources[name] if src not in every and src != "total"]
+    for k, (name, shown) in enumerate(panels):
+        curves = []
+        for i, src in enumerate(shown):
+            label = src if src == "total" else f"{src} (line {line_of[(name, src)]})"
+            style = ("lines lw 2 dt 2 lc rgb 'black'" if src == "total"
+                     else f"linespoints lw 2 pt 7 ps 0.6 lc rgb '{PALETTE[every.index(src) % len(PALETTE)]}'")
+            curves.append(f"\"{gnuplot_text(data_file)}\" index {k} using 1:{i + 2} with {style} "
+                          f"title \"{gnuplot_text(label)}\"")
+        lines += [f"set title \"set {gnuplot_text(name)}\"", "plot " + ", \\\n     ".join(curves)]
+    lines.append("unset multiplot")
+    with open(os.path.join(out, script), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    run_gnuplot(out, script, png, data_file)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -71,6 +144,9 @@ def main():
     parser.add_argument("--step", help="the step whose end is shown (default: the file's last)")
     parser.add_argument("--time", type=float,
                         help="a static step's rows nearest this time (s; default: the step's last, its end)")
+    parser.add_argument("--series", action="store_true",
+                        help="each plugin's force against time over the step's rows (a static step's load levels) "
+                             "instead of the bars of one time")
     parser.add_argument("--component", choices=sorted(COMPONENTS), default="z",
                         help="the force component shown (default z, the MTC axis of the scenarios)")
     parser.add_argument("--hide", type=float, default=1e-6,
@@ -96,21 +172,26 @@ def main():
     if step not in steps:
         fail(f"{path}: no step '{step}' (its steps: {', '.join(steps)})")
     rows = [r for r in rows if r["step_label"] == step]
+    column = COMPONENTS[args.component]
+    out = args.out or os.path.dirname(os.path.abspath(path))
+    os.makedirs(out, exist_ok=True)
+    # the step's label in a file name: letters, digits, '-', '.' and '_' kept
+    safe = "".join(c if c.isalnum() or c in "-._" else "_" for c in step)
+    run_name = os.path.basename(os.path.dirname(os.path.abspath(path)))
+    if args.series:
+        draw_series(rows, step, column, args.component, args.hide, out, f"force_paths_series_{safe}_{args.component}",
+                    args.title or f"{run_name}: step '{step}', each force plugin's pull on the set")
+        return
     # a static step writes its rows at every converged load level: the
     # last one, or the one nearest --time
     times = sorted({r["time [s]"] for r in rows})
     when = times[-1] if args.time is None else min(times, key=lambda t: abs(t - args.time))
     rows = [r for r in rows if r["time [s]"] == when]
-    column = COMPONENTS[args.component]
     sets = []
     for row in rows:
         if row["set"] not in sets:
             sets.append(row["set"])
 
-    out = args.out or os.path.dirname(os.path.abspath(path))
-    os.makedirs(out, exist_ok=True)
-    # the step's label in a file name: letters, digits, '-', '.' and '_' kept
-    safe = "".join(c if c.isalnum() or c in "-._" else "_" for c in step)
     stem = f"force_paths_{safe}_{args.component}" + ("" if when == times[-1] else f"_t{when:g}")
     data_file, script, png = stem + ".dat", stem + ".gp", stem + ".png"
     panels = []
@@ -130,7 +211,6 @@ def main():
             for r in shown:
                 print(f"  {r['source']:<40} {r[column]:>14.6g}")
 
-    run_name = os.path.basename(os.path.dirname(os.path.abspath(path)))
     title = args.title or (f"{run_name}: end of step '{step}'" if when == times[-1]
                            else f"{run_name}: step '{step}' at t = {when:g} s")
     # each panel as tall as its bars need, stacked from the top
@@ -172,11 +252,7 @@ def main():
     lines.append("unset multiplot")
     with open(os.path.join(out, script), "w") as f:
         f.write("\n".join(lines) + "\n")
-    try:
-        subprocess.run(["gnuplot", script], cwd=out, check=True)
-    except (OSError, subprocess.CalledProcessError) as e:
-        fail(f"no chart (gnuplot: {e}); the data are in {os.path.join(out, data_file)}")
-    print(f"chart: {os.path.join(out, png)}")
+    run_gnuplot(out, script, png, data_file)
 
 
 if __name__ == "__main__":

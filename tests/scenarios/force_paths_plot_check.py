@@ -10,7 +10,8 @@
    (force.csv) within 1e-3 N (the relaxation leaves up to 1e-4 N on each
    free element).
 2. --step stretch --component x draws that step instead, into its own file,
-   --time a relaxation level's rows (the nearest level) into one of its own;
+   --time a relaxation level's rows (the nearest level) into one of its own,
+   --series every level's value of each plugin shown (the CSV's);
    a step label with a quote and a slash gets a file name of its own.
 3. A run folder without force_paths.csv, an unknown step and a file that
    is not a force_paths.csv are refused with exit 2 and a message naming
@@ -100,6 +101,25 @@ def main():
     first = os.path.join(run, f"force_paths_activate_z_t{levels[0]:g}.dat")
     check(os.path.isfile(first), f"no {first}: {os.listdir(run)}")
     check(f"t = {levels[0]:.17g} s" in open(first).read(), f"{first} is not of the first level")
+
+    # --series: a column per plugin shown, a row per level, the CSV's values
+    done = subprocess.run([sys.executable, script, run, "--series"], capture_output=True, text=True)
+    check(done.returncode == 0, f"--series failed: {done.stderr}")
+    check(os.path.isfile(os.path.join(run, "force_paths_series_activate_z.png")), "no series chart")
+    series = open(os.path.join(run, "force_paths_series_activate_z.dat")).read().strip().split("\n\n\n")
+    check(len(series) == 2, f"{len(series)} series panels, expected 2")
+    for panel, name in zip(series, ["tendon_top_whole", "fiber_ends_top"]):
+        head, *lines = panel.strip().split("\n")
+        shown = head.split(": time, then ")[1].split(", ")
+        check(shown[-1] == "total", f"{name}: the total is not the last curve: {shown}")
+        check(len(lines) == len(levels), f"{name}: {len(lines)} times, expected {len(levels)}")
+        for line, t in zip(lines, levels):
+            cells = [float(c) for c in line.split()]
+            check(cells[0] == t, f"{name}: time {cells[0]} against {t}")
+            for src, v in zip(shown, cells[1:]):
+                want = [float(r["fz [N]"]) for r in rows if r["step_label"] == "activate" and r["set"] == name
+                        and r["source"] == src and float(r["time [s]"]) == t][0]
+                check(v == want, f"{name} {src} at {t}: {v} against {want}")
 
     # a step label with a quote and a slash: a file name of its own, the
     # label shown as it is (the CSV's quoting read back)
