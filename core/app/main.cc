@@ -100,7 +100,7 @@ std::string experiment_summary(const Experiment& e) {
   if (!e.force_paths.empty()) {
     std::string sets;
     for (const auto& set : e.force_paths) sets += (sets.empty() ? "" : ", ") + set;
-    out += "force paths (force_paths.csv, at the end of each time step): " + sets + "\n";
+    out += "force paths (force_paths.csv, at the end of each time step and load level): " + sets + "\n";
   }
   return out;
 }

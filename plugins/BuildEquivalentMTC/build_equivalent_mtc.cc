@@ -119,7 +119,7 @@ class BuildEquivalentMTC final : public myodem::Plugin {
     {
       // each tendon whole: the tendon elements below and above the muscle's
       // mid-height (the muscle, between the tendons, holds none)
-      double lo = layout.z[layout.tendon_bottom.front()], hi = layout.z[layout.tendon_top.front()];
+      const double lo = layout.z[layout.tendon_bottom.front()], hi = layout.z[layout.tendon_top.front()];
       std::vector<Index> whole[2];
       for (std::uint32_t id : layout.tendon) whole[layout.z[id] > 0.5 * (lo + hi) ? 1 : 0].push_back(base + id);
       model.define_set("tendon_bottom_whole", std::move(whole[0]));

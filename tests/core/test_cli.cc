@@ -363,7 +363,7 @@ TEST(Cli, CheckValidatesAndSaysWhatWouldRun) {
                              &output),
             0)
       << output;
-  EXPECT_NE(output.find("\nforce paths (force_paths.csv, at the end of each time step): tendon_top_whole, "
+  EXPECT_NE(output.find("\nforce paths (force_paths.csv, at the end of each time step and load level): tendon_top_whole, "
                         "fiber_ends_top\n"),
             std::string::npos)
       << output;
