@@ -154,6 +154,8 @@ def main():
     parser.add_argument("--out", help="folder for the chart (default: beside force_paths.csv)")
     parser.add_argument("--title", help="chart title (default: the run folder and the step)")
     args = parser.parse_args()
+    if args.series and args.time is not None:
+        fail("--series draws every time of the step; --time picks one for the bars: give one of them")
 
     path = os.path.join(args.source, "force_paths.csv") if os.path.isdir(args.source) else args.source
     if not os.path.isfile(path):

@@ -141,7 +141,8 @@ def main():
     shutil.copy(os.path.join(run, "force.csv"), not_csv)
     for argv, words in [([empty], "no force_paths.csv"),
                         ([run, "--step", "activat"], "no step 'activat' (its steps: stretch, activate)"),
-                        ([not_csv], "not a force_paths.csv")]:
+                        ([not_csv], "not a force_paths.csv"),
+                        ([run, "--series", "--time", "0.2"], "give one of them")]:
         done = subprocess.run([sys.executable, script] + argv, capture_output=True, text=True)
         check(done.returncode == 2, f"{argv}: exit {done.returncode}, expected 2")
         check(words in done.stderr, f"{argv}: {done.stderr!r} does not say {words!r}")
