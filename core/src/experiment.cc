@@ -20,14 +20,15 @@ namespace myodem {
 
 namespace fs = std::filesystem;
 
-std::string PluginInstance::label() const {
-  std::string out = "<" + name();
+std::pair<std::string, std::string> PluginInstance::key_attribute() const {
   for (const char* key : {"family", "name", "set", "file"})
-    if (params.values().count(key) && !params.text(key).empty()) {
-      out += std::string(" ") + key + "=\"" + params.text(key) + "\"";
-      break;
-    }
-  return out + "> (line " + std::to_string(line) + ")";
+    if (params.values().count(key) && !params.text(key).empty()) return {key, params.text(key)};
+  return {};
+}
+
+std::string PluginInstance::label() const {
+  const auto [key, value] = key_attribute();
+  return "<" + name() + (key.empty() ? "" : " " + key + "=\"" + value + "\"") + "> (line " + std::to_string(line) + ")";
 }
 
 const ParamDecl* Experiment::param(const std::string& name) const {
@@ -607,21 +608,17 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   experiment->mass_scaling_time_step = root_values["mass_scaling"].real;
   if (experiment->mass_scaling_time_step < 0) reader.fail(root_line, "Experiment", "mass_scaling", "must be >= 0");
   if (experiment->check_every < 1) reader.fail(root_line, "Experiment", "check_every", "must be >= 1");
+  const std::vector<std::string> force_paths = Params("Experiment", root_values).list("force_paths");
   {
-    // "a,,b", "a," or ",": an empty name is a slip, not "no set"; blank: none
+    // "a,,b", "a," or ",": an empty name is a slip, not "no set" (the list
+    // leaves blank items out); blank: none
     const std::string& text = root_values["force_paths"].text;
-    if (text.find_first_not_of(" \t\n") != std::string::npos)
-      for (std::size_t start = 0;;) {
-        const std::size_t comma = text.find(',', start);
-        const std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-        if (item.find_first_not_of(" \t\n") == std::string::npos)
-          reader.fail(root_line, "Experiment", "force_paths",
-                      "an empty set name in '" + text + "' (comma-separated set names; leave it empty for none)");
-        if (comma == std::string::npos) break;
-        start = comma + 1;
-      }
+    if (text.find_first_not_of(" \t\n") != std::string::npos &&
+        force_paths.size() != static_cast<std::size_t>(std::count(text.begin(), text.end(), ',')) + 1)
+      reader.fail(root_line, "Experiment", "force_paths",
+                  "an empty set name in '" + text + "' (comma-separated set names; leave it empty for none)");
   }
-  for (const std::string& set : Params("Experiment", root_values).list("force_paths")) {
+  for (const std::string& set : force_paths) {
     if (std::find(experiment->force_paths.begin(), experiment->force_paths.end(), set) != experiment->force_paths.end())
       reader.fail(root_line, "Experiment", "force_paths", "'" + set + "' is in the list twice");
     experiment->force_paths.push_back(set);

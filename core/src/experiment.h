@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "myodem/plugin.h"
@@ -28,8 +29,10 @@ struct PluginInstance {
   bool initialised = false;
   std::vector<std::string> declared_quantities;  // what its declare() said it publishes
   const std::string& name() const { return descriptor->name; }
-  // "<BondSpring family=\"fiber\"> (line 43)": the element with the attribute
-  // that tells two instances of a plugin apart, where it has one
+  // the attribute that tells two instances of a plugin apart (family, name,
+  // set or file, the first given), as {key, value}; {"", ""} if none
+  std::pair<std::string, std::string> key_attribute() const;
+  // "<BondSpring family=\"fiber\"> (line 43)": the element with that attribute
   std::string label() const;
 };
 

@@ -341,11 +341,6 @@ void Simulation::run_time_step(std::size_t index) {
     else if (step.solver == "newton") run_newton(step, lists, rec);
     else run_dynamics(step, lists, rec);
   }
-  // force_paths: the dynamic loop breaks its last time step's forces down
-  // itself (at the positions they were evaluated at, before the
-  // integration), the static solvers each converged level (end_level); a
-  // dynamic step a sensor stopped early, here
-  if (step.solver == "dynamic" && !force_paths_written_) write_force_paths(step.label, lists, context_.time);
   rec.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   record_step_end(rec);
   record_.steps.push_back(rec);
@@ -387,20 +382,15 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
   const int sample_every = record_.timing_sample_every;
   const double t_start = context_.time;
   progress_.begin(step.label, nsteps, t_start, step.duration);
-  force_paths_written_ = false;
+  // Experiment force_paths: the forces of the step's last time step, as the
+  // force plugins left them for the constraints (the positions and
+  // velocities of the hold's reaction), labelled with the step's end time
+  // as the sensors' rows are (the static solvers write theirs in end_level)
+  const std::function<void()> force_paths = [&] { write_force_paths(step.label, lists, t_start + step.duration); };
   std::uint64_t n = 0;
   for (n = 0; n < nsteps; ++n) {
     StepTimer timer(record_, (context_.step % sample_every) == 0, sample_every);
-    if (n + 1 == nsteps && !experiment_.force_paths.empty()) {
-      // Experiment force_paths: the forces of the step's last time step, as
-      // the force plugins left them for the constraints (the positions and
-      // velocities of the hold's reaction), labelled with the step's end
-      // time as the sensors' rows are
-      evaluate_forces(lists, timer, [&] { write_force_paths(step.label, lists, t_start + step.duration); });
-      force_paths_written_ = true;
-    } else {
-      evaluate_forces(lists, timer);
-    }
+    evaluate_forces(lists, timer, n + 1 == nsteps ? &force_paths : nullptr);
     integrate_symplectic_euler(s, dt, step.damping, context_.threads_for(s.size()));
     ++context_.step;
     // exact step ends, no drift from summing dt
@@ -418,6 +408,9 @@ void Simulation::run_dynamics(const StepSpec& step, const PhaseLists& lists, Ste
     progress_.tick(n + 1, context_.time);
     if (context_.stop_requested) {
       ++n;
+      // stopped by a sensor before its last time step: the breakdown of
+      // where the elements are now
+      if (n < nsteps) write_force_paths(step.label, lists, context_.time);
       break;
     }
   }
@@ -634,12 +627,8 @@ void Simulation::write_force_paths(const std::string& label, const PhaseLists& l
     Row row{"", 0, std::vector<std::array<double, 3>>(sets, {0.0, 0.0, 0.0})};
     for (const auto& instance : experiment_.instances)
       if (instance->plugin.get() == lists.force[k]) {
-        row.source = instance->name();
-        for (const char* key : {"family", "name", "set"})
-          if (instance->params.values().count(key) && !instance->params.text(key).empty()) {
-            row.source += std::string(" ") + key + "=" + instance->params.text(key);
-            break;
-          }
+        const auto [key, value] = instance->key_attribute();
+        row.source = instance->name() + (key.empty() ? "" : " " + key + "=" + value);
         row.line = instance->line;
       }
     clear_forces(s, threads);
@@ -771,7 +760,8 @@ void Simulation::StepTimer::call(const std::vector<Plugin*>& list, const std::ve
   }
 }
 
-void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer, const std::function<void()>& before_constraints) {
+void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer,
+                                 const std::function<void()>* before_constraints) {
   stop_if_signalled();  // every time step and relaxation or Newton iteration
   timer.call(lists.begin, lists.begin_rows, context_, &Plugin::begin_step);
   timer.lap(HostPhase::kBeginStep);
@@ -790,7 +780,7 @@ void Simulation::evaluate_forces(const PhaseLists& lists, StepTimer& timer, cons
   timer.call(lists.force, lists.force_rows, context_, &Plugin::force);
   timer.lap(HostPhase::kForce);
   if (before_constraints) {
-    before_constraints();
+    (*before_constraints)();
     timer.lap(HostPhase::kChecks);  // a diagnostic, not the constraints' time
   }
   timer.call(lists.post, lists.post_rows, context_, &Plugin::post_force);

@@ -195,7 +195,7 @@ class Simulation {
   // (`before_constraints`, if given, runs between the force and the
   // post_force phases)
   void evaluate_forces(const PhaseLists& lists, StepTimer& timer,
-                       const std::function<void()>& before_constraints = nullptr);
+                       const std::function<void()>* before_constraints = nullptr);
   void evaluate_forces(const PhaseLists& lists);
   // relax, newton: the elements no constraint prescribes, in index order
   std::vector<Index> free_elements_of(const PhaseLists& lists) const;
@@ -213,7 +213,6 @@ class Simulation {
   // converged level), appended to force_paths.csv with the step's `label`
   // and `time`; the forces are left as they were
   void write_force_paths(const std::string& label, const PhaseLists& lists, double time);
-  bool force_paths_written_ = false;  // by the dynamic loop, for its step
   void apply_mass_scaling(const StepSpec& step);
   void check_state(const StepSpec& step);
   void record_step_end(StepRecord& rec);

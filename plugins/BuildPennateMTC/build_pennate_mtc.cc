@@ -131,18 +131,13 @@ class BuildPennateMTC final : public myodem::Plugin {
     model.define_set("fibers", std::move(fibers));
     model.define_set("epimysium", std::move(epimysium));
     model.define_set("mtj", std::move(mtj));
-    std::vector<Index> ends[2];
-    for (const auto& chain : layout.fibers) {
-      ends[0].push_back(base + chain.front());
-      ends[1].push_back(base + chain.back());
-    }
-    model.define_set("fiber_ends_bottom", std::move(ends[0]));
-    model.define_set("fiber_ends_top", std::move(ends[1]));
+    const std::size_t fibers_before = model.fibers().size();
     for (std::size_t k = 0; k < layout.fibers.size(); ++k) {
       std::vector<Index> chain = shifted(layout.fibers[k]);
       model.define_set("fiber_" + std::to_string(k), chain);
       model.add_fiber(std::move(chain));
     }
+    myodem::define_fiber_end_sets(model, "fiber_ends_bottom", "fiber_ends_top", fibers_before);
   }
 
  private:

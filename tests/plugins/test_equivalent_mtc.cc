@@ -294,6 +294,24 @@ INSTANTIATE_TEST_SUITE_P(Shapes, EquivalentMTC,
 
 // The paper's resolution: 400 fibers (a 20 x 20 grid), built in < 5 s (with
 // one time step without forces: the host needs one).
+// The SDK's define_fiber_end_sets, which both MTC builders call: the ends
+// of the fibers from the given one on, in order (a second builder's sets
+// leave the first builder's fibers out)
+TEST(FiberEndSets, AreTheEndsOfTheFibersFromTheGivenOne) {
+  Model model;
+  const std::uint8_t m = model.material("muscle", 1000.0);
+  for (int i = 0; i < 7; ++i) model.add_sphere(0.0, 0.0, 0.001 * i, 1e-4, m);
+  model.add_fiber({0, 1});
+  model.add_fiber({2, 3, 4});
+  model.add_fiber({5, 6});
+  define_fiber_end_sets(model, "all_bottom", "all_top");
+  EXPECT_EQ(model.set("all_bottom"), (std::vector<Index>{0, 2, 5}));
+  EXPECT_EQ(model.set("all_top"), (std::vector<Index>{1, 4, 6}));
+  define_fiber_end_sets(model, "later_bottom", "later_top", 1);
+  EXPECT_EQ(model.set("later_bottom"), (std::vector<Index>{2, 5}));
+  EXPECT_EQ(model.set("later_top"), (std::vector<Index>{4, 6}));
+}
+
 TEST(EquivalentMTCDefault, Builds400FibersQuickly) {
   test::TempDir dir{"mtc_default"};
   const auto file = dir / "mtc.xml";

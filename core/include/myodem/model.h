@@ -134,4 +134,21 @@ class Model {
   std::vector<std::function<double()>> elastic_terms_;
 };
 
+// Defines the sets `bottom` and `top`: the first and the last element of
+// each fiber from fibers()[from] on (.front(), .back()), in fiber order. A
+// builder calls it after its add_fiber calls, with `from` the fiber count
+// before them (its own fibers, not another builder's).
+inline void define_fiber_end_sets(Model& model, const std::string& bottom, const std::string& top,
+                                  std::size_t from = 0) {
+  std::vector<Index> first, last;
+  const auto& fibers = model.fibers();
+  for (std::size_t k = from; k < fibers.size(); ++k) {
+    if (fibers[k].empty()) continue;
+    first.push_back(fibers[k].front());
+    last.push_back(fibers[k].back());
+  }
+  model.define_set(bottom, std::move(first));
+  model.define_set(top, std::move(last));
+}
+
 }  // namespace myodem
