@@ -10,6 +10,7 @@
 #include <iostream>
 #include <thread>
 
+#include "cores.h"
 #include "experiment.h"
 #include "expression.h"
 #include "interrupt.h"
@@ -334,9 +335,9 @@ int main(int argc, char** argv) {
     options.progress = run_quiet ? nullptr : stdout;
     options.profile = run_profile;
     // more threads than cores only makes them wait for each other
-    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    const int cores = usable_cores();
     if (run_threads > cores) {
-      std::fprintf(stderr, "myodem: --threads %d: this machine has %d cores; using %d\n", run_threads, cores, cores);
+      std::fprintf(stderr, "myodem: --threads %d: this process may use %d core%s (the machine's, or its affinity: taskset, a job's cpuset); using %d\n", run_threads, cores, cores == 1 ? "" : "s", cores);
       run_threads = cores;
     }
     options.threads = run_threads;

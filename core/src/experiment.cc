@@ -626,6 +626,22 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   const std::string default_time_step = root_values["time_step"].text;
   const double default_safety = root_values["safety_factor"].real;
   const double default_damping = root_values["damping"].real;
+  // the defaults of every <Step>, checked here, where they are written
+  if (default_time_step != "auto") {
+    double ts = 0.0;
+    try {
+      ts = evaluate_number(default_time_step);
+    } catch (const Error& e) {
+      reader.fail(root_line, "Experiment", "time_step", e.what());
+    }
+    if (!(ts > 0))
+      reader.fail(root_line, "Experiment", "time_step", "must be > 0 or 'auto', got '" + default_time_step + "'");
+  }
+  if (!(default_safety > 0 && default_safety <= 1))
+    reader.fail(root_line, "Experiment", "safety_factor",
+                "must be in (0, 1], got '" + root_values["safety_factor"].text + "'");
+  if (!(default_damping >= 0))
+    reader.fail(root_line, "Experiment", "damping", "must be >= 0, got '" + root_values["damping"].text + "'");
 
   // plugin folders given in the file, relative to it
   if (!root_values["plugin_path"].text.empty()) {
@@ -843,7 +859,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         }
         step.safety_factor = v["safety_factor"].given ? number_of("safety_factor", v["safety_factor"].text) : default_safety;
         if (!(step.safety_factor > 0 && step.safety_factor <= 1))
-          reader.fail(line, "Step", "safety_factor", "must be in (0, 1]");
+          reader.fail(line, "Step", "safety_factor", "must be in (0, 1], got '" + v["safety_factor"].text + "'");
         step.damping = v["damping"].given ? number_of("damping", v["damping"].text) : default_damping;
         if (!(step.damping >= 0))
           reader.fail(line, "Step", "damping", "must be >= 0, got '" + v["damping"].text + "'");

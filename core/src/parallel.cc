@@ -11,6 +11,7 @@
 // cache line for the next loop, spinning for a while, then asleep in the
 // kernel (std::atomic::wait, a futex on Linux) so that an idle run costs
 // no CPU. bench/README.md, "Threads inside a run", has the measurements.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstddef>
@@ -27,6 +28,9 @@
 #endif
 
 #include <pthread.h>
+#include <sched.h>
+
+#include "cores.h"
 
 #include "myodem/plugin.h"
 
@@ -209,6 +213,16 @@ void run_tasks(int threads, std::size_t tasks, const std::function<void(std::siz
   run_task_ref(threads, tasks,
                TaskRef{[](void* f, std::size_t t) { (*static_cast<const std::function<void(std::size_t)>*>(f))(t); },
                        const_cast<void*>(static_cast<const void*>(&task))});
+}
+
+int usable_cores() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof(set), &set) == 0) {
+    const int n = CPU_COUNT(&set);
+    if (n > 0) return n;
+  }
+  return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
 }
 
 }  // namespace myodem

@@ -23,6 +23,7 @@
 #include <sstream>
 #include <thread>
 
+#include "cores.h"
 #include "experiment.h"
 #include "expression.h"
 #include "interrupt.h"
@@ -225,7 +226,7 @@ void empty_folder_but_its_lock(const fs::path& folder) {
 }
 
 int jobs_of(const SweepOptions& o) {
-  return o.jobs > 0 ? o.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  return o.jobs > 0 ? o.jobs : usable_cores();
 }
 
 // What a sweep's sweep.json records: the experiment, the variable and its

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -23,6 +24,7 @@
 #include <vector>
 
 #include "contacts.h"
+#include "cores.h"
 #include "test_support.h"
 
 namespace myodem {
@@ -99,16 +101,19 @@ TEST(Cli, AnInterruptedRunSaysSoInItsRunJson) {
 // model too small to share (the single fiber: 4 elements) runs on one
 // thread, also said so, run.json recording both counts
 TEST(Cli, ThreadsAreCappedAtTheCores) {
-  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  // the cores this process may use (its affinity, which the child inherits)
+  cpu_set_t mine;
+  CPU_ZERO(&mine);
+  ASSERT_EQ(sched_getaffinity(0, sizeof(mine), &mine), 0);
+  const int cores = CPU_COUNT(&mine);
   if (cores >= 256) GTEST_SKIP() << "a machine of 256 cores or more";
   test::TempDir tmp("threads");
   std::string output;
-  ASSERT_EQ(test::run_myodem("run '" + test::scenario("single_fiber_isometric.xml").string() +
-                                 "' --set solver=relax -t 256 --out '" + (tmp / "r").string() + "'",
-                             &output),
-            0)
-      << output;
-  EXPECT_NE(output.find("--threads 256: this machine has " + std::to_string(cores) + " cores; using"), std::string::npos)
+  const std::string run = "run '" + test::scenario("single_fiber_isometric.xml").string() + "' --set solver=relax ";
+  ASSERT_EQ(test::run_myodem(run + "-t 256 --out '" + (tmp / "r").string() + "'", &output), 0) << output;
+  EXPECT_NE(output.find("--threads 256: this process may use " + std::to_string(cores) + " core" +
+                        (cores == 1 ? "" : "s") + " (the machine's, or its affinity"),
+            std::string::npos)
       << output;
   const auto json = nlohmann::json::parse(test::read_text(tmp / "r" / "run.json"));
   EXPECT_EQ(json["threads"], 1);
@@ -119,13 +124,34 @@ TEST(Cli, ThreadsAreCappedAtTheCores) {
               std::string::npos)
         << output;
   }
+  // pinned to one core (taskset, a cluster job's cpuset), a run gets one
+  // thread and a sweep runs one point at a time
+  cpu_set_t one;
+  CPU_ZERO(&one);
+  for (int c = 0; c < CPU_SETSIZE; ++c)
+    if (CPU_ISSET(c, &mine)) {
+      CPU_SET(c, &one);
+      break;
+    }
+  ASSERT_EQ(sched_setaffinity(0, sizeof(one), &one), 0);
+  const int pinned_run = test::run_myodem(run + "-t 2 --out '" + (tmp / "pinned").string() + "'", &output);
+  std::string sweep_output;
+  const int pinned_sweep = test::run_myodem("sweep '" + test::scenario("single_fiber_isometric.xml").string() +
+                                                "' --set solver=relax --vary strain=0:0.1:0.1 --out '" +
+                                                (tmp / "sweep").string() + "'",
+                                            &sweep_output);
+  ASSERT_EQ(sched_setaffinity(0, sizeof(mine), &mine), 0);
+  ASSERT_EQ(pinned_run, 0) << output;
+  EXPECT_NE(output.find("--threads 2: this process may use 1 core (the machine's"), std::string::npos) << output;
+  EXPECT_EQ(nlohmann::json::parse(test::read_text(tmp / "pinned" / "run.json"))["threads"], 1);
+  ASSERT_EQ(pinned_sweep, 0) << sweep_output;
+  EXPECT_NE(sweep_output.find("1 at a time"), std::string::npos) << sweep_output;
 }
 
 // A model of at least 2 x --parallel-grain elements keeps its threads (no
 // note, no threads_requested); a smaller grain lets a smaller model share
 TEST(Cli, ThreadsAreKeptForAModelLargeEnoughToShare) {
-  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-  if (cores < 2) GTEST_SKIP() << "one core";
+  if (myodem::usable_cores() < 2) GTEST_SKIP() << "one core";
   test::TempDir tmp("threads_kept");
   const std::string lattice = "run '" + test::scenario("bench_lattice.xml").string() + "' --set steps=3 -t 2 ";
   std::string output;

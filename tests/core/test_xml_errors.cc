@@ -319,6 +319,33 @@ TEST(XmlErrors, BadNumberThroughAParamFromTheCommandLineSaysSo) {
   }
 }
 
+// The <Experiment>'s damping, safety_factor and time_step (the defaults of
+// every <Step>) are refused where they are written, with their value, not
+// at the first <Step> that inherits them
+TEST(XmlErrors, TheExperimentsStepDefaultsAreCheckedOnTheExperiment) {
+  const std::string xml = R"(<Experiment format="1" damping="${damping}" safety_factor="${safety}" time_step="${dt}">
+  <Param name="damping" value="0" unit="1/s"/>
+  <Param name="safety" value="0.5" unit="1"/>
+  <Param name="dt" value="auto" unit="s"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+  expect_input_error(xml, {1, "Experiment", "damping", {"must be >= 0, got '-5'", "(from --set damping=-5)"}},
+                     {{"damping", "-5"}});
+  expect_input_error(xml, {1, "Experiment", "safety_factor", {"got '2'", "(from --set safety=2)"}}, {{"safety", "2"}});
+  expect_input_error(xml, {1, "Experiment", "time_step", {"got '-1e-7'", "(from --set dt=-1e-7)"}},
+                     {{"dt", "-1e-7"}});
+  expect_input_error(xml, {1, "Experiment", "time_step", {"'soon'"}}, {{"dt", "soon"}});
+  // a <Step>'s own value is still the <Step>'s
+  std::string own = xml;
+  own.replace(own.find("duration=\"0.002\""), 16, "duration=\"0.002\" damping=\"-1\"");
+  expect_input_error(own, {9, "Step", "damping", {"got '-1'"}});
+}
+
 TEST(XmlErrors, BadExpression) {
   expect_input_error(R"(<Experiment format="1">
   <Step label="build">
