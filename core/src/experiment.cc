@@ -351,6 +351,27 @@ struct Reader {
 
   // Checks the attributes of `node` against `table`; substitutes ${} in
   // place (so the document as run shows the values used).
+  // An attribute that is one parameter, "${name}", takes that parameter's
+  // value as it is: their units must agree (a <Param unit="mm"> would
+  // otherwise be read in the attribute's unit, m)
+  void check_unit(const std::string& raw, const ParamSpec& spec, int line, const std::string& element,
+                  const std::vector<ParamDecl>& known) const {
+    if (spec.unit.empty() || raw.size() < 4 || raw.compare(0, 2, "${") != 0 || raw.back() != '}' ||
+        raw.find("${", 2) != std::string::npos)
+      return;
+    const std::string name = raw.substr(2, raw.size() - 3);
+    for (const auto& p : known) {
+      if (p.name != name) continue;
+      if (p.unit.empty() || p.unit == spec.unit) return;
+      fail(line, element, spec.name,
+           "takes " + (spec.unit == "1" ? std::string("a number without unit") : "'" + spec.unit + "'") +
+               ", but parameter '" + name + "' (line " + std::to_string(p.line) + ") is in '" + p.unit +
+               "': give the parameter unit=\"" + spec.unit + "\" and its value in " +
+               (spec.unit == "1" ? std::string("those terms") : spec.unit) +
+               " (values are numbers in the attributes' units, SI: m, Pa, N, s)");
+    }
+  }
+
   std::map<std::string, ParamValue> read_attributes(xmlNode* node, const std::vector<ParamSpec>& table,
                                                     const std::vector<ParamDecl>& known) {
     const std::string element = node_name(node);
@@ -370,6 +391,7 @@ struct Reader {
                  (valid.empty() ? "; this element takes no attributes" : "; valid: " + list));
       }
       const std::string raw = attribute_text(node, attr);
+      check_unit(raw, *spec, line, element, known);
       const std::string value = substitute(raw, line, element, name, known);
       if (value != raw) set_attribute_text(node, name, value);
       given[name] = value;

@@ -346,6 +346,36 @@ TEST(XmlErrors, TheExperimentsStepDefaultsAreCheckedOnTheExperiment) {
   expect_input_error(own, {9, "Step", "damping", {"got '-1'"}});
 }
 
+// An attribute that is one parameter must share its unit: a <Param
+// unit="mm"> in an attribute in m is refused, naming both
+TEST(XmlErrors, AParameterInAnotherUnitThanItsAttributeIsRefused) {
+  expect_input_error(R"(<Experiment format="1">
+  <Param name="radius" value="0.3" unit="mm"/>
+  <Step label="build">
+    <BuildFiber element_radius="${radius}"/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {4, "BuildFiber", "element_radius", {"takes 'm'", "parameter 'radius' (line 2) is in 'mm'"}});
+  // the same unit, no unit given, or an expression: accepted
+  test::TempDir tmp("xmlerr_units");
+  for (const std::string param : {R"(value="0.3e-3" unit="m")", R"(value="0.3e-3")"}) {
+    test::write_text(tmp / "ok.xml", R"(<Experiment format="1">
+  <Param name="radius" )" + param + R"(/>
+  <Param name="mm" value="0.3" unit="mm"/>
+  <Step label="build">
+    <BuildFiber element_radius="${radius}" fiber_length="${mm}*1e-3*100"/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)");
+    EXPECT_NO_THROW(load_experiment(tmp / "ok.xml", {}, test::registry())) << param;
+  }
+}
+
 TEST(XmlErrors, BadExpression) {
   expect_input_error(R"(<Experiment format="1">
   <Step label="build">
