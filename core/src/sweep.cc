@@ -136,10 +136,22 @@ fs::path state_file_of(const fs::path& point_dir, const std::string& step) {
 pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, const fs::path& log,
                   const fs::path& initial_state) {
   // the point's folder is the sweep's own (inside its locked folder): an
-  // earlier attempt's is removed here, and the run needs no --force
+  // earlier, unfinished attempt (failed, interrupted) is kept, with its log,
+  // in attempts/<point>-<n>/ (nothing it wrote is lost), and the run needs
+  // no --force
   std::error_code ec;
-  fs::remove_all(dir, ec);
-  if (ec) throw Error(dir.string() + ": cannot remove an earlier attempt: " + ec.message());
+  if (fs::exists(dir, ec)) {
+    const fs::path attempts = dir.parent_path().parent_path() / "attempts";
+    fs::create_directories(attempts, ec);
+    fs::path kept;
+    for (int n = 1;; ++n) {
+      kept = attempts / (dir.filename().string() + "-" + std::to_string(n));
+      if (!fs::exists(kept, ec)) break;
+    }
+    fs::rename(dir, kept, ec);
+    if (ec) throw Error(dir.string() + ": cannot keep an earlier attempt in " + kept.string() + ": " + ec.message());
+    if (fs::exists(log, ec)) fs::rename(log, kept / "sweep.log", ec);
+  }
   std::vector<std::string> args = {o.self_executable.string(), "run", o.experiment_file.string(), "--out",
                                    dir.string(), "--set", o.variable + "=" + format_number(value)};
   if (!o.continuation.empty()) {
@@ -186,6 +198,7 @@ struct SweepPlan {
   std::vector<std::string> failures;
   std::shared_ptr<void> lock;  // the folder's sweep.lock, held while the plan runs
   std::size_t none() const { return o->values.size(); }
+  int again = 0;  // points to run again, their earlier attempt kept in attempts/
   fs::path point_dir(std::size_t k) const { return result.folder / "points" / point_name(o->variable, o->values[k]); }
 };
 
@@ -415,6 +428,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
       plan.ended[k] = 1;
     } else {
       plan.todo.push_back(k);
+      if (fs::exists(dir, ec)) ++plan.again;
       // a state left by an earlier, unfinished attempt is not this run's
       if (!o.continuation.empty()) fs::remove(state_file_of(dir, o.continuation), ec);
     }
@@ -428,6 +442,10 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   }
   std::printf("sweep %s over %s: %d points (%d already done), %d at a time, in %s\n", experiment->name.c_str(),
               o.variable.c_str(), result.points, result.skipped, jobs_of(o), result.folder.string().c_str());
+  if (plan.again > 0)
+    std::printf("%d point%s not completed before run%s again; %s earlier attempt%s and log%s kept in %s\n",
+                plan.again, plan.again == 1 ? "" : "s", plan.again == 1 ? "s" : "", plan.again == 1 ? "its" : "their",
+                plan.again == 1 ? "" : "s", plan.again == 1 ? "" : "s", (result.folder / "attempts").string().c_str());
   std::fflush(stdout);
   return plan;
 }

@@ -738,6 +738,36 @@ TEST(Sweep, ContinuationDoesNotRunPointsBeyondAFailedOne) {
   EXPECT_TRUE(std::isnan(rows["0.1"].value["F_active"]));  // a failed row is nan, the table still written
 }
 
+// A point that failed is run again on resume, and its earlier attempt, run
+// folder and log, is kept in attempts/<point>-<n>/, not overwritten
+TEST(Sweep, AFailedPointRunAgainKeepsItsEarlierAttempt) {
+  TempDir dir("sweep_again");
+  const fs::path fiber = fiber_failing_where(dir.path(), "${strain} > 0.05");
+  const fs::path s = dir / "s";
+  std::string out;
+  EXPECT_EQ(sweep_two_points(fiber, s, &out), 1) << out;
+  const std::string first_log = test::read_text(s / "logs" / "strain=0.1.log");
+  const std::string first_json = test::read_text(s / "points" / "strain=0.1" / "run.json");
+  EXPECT_FALSE(fs::exists(s / "attempts")) << "nothing to keep after a first run";
+  for (int attempt = 1; attempt <= 2; ++attempt) {
+    EXPECT_EQ(sweep_two_points(fiber, s, &out), 1) << out;
+    EXPECT_NE(out.find("1 point not completed before runs again; its earlier attempt and log kept in"),
+              std::string::npos)
+        << out;
+    const fs::path kept = s / "attempts" / ("strain=0.1-" + std::to_string(attempt));
+    ASSERT_TRUE(fs::is_regular_file(kept / "run.json")) << out;
+    EXPECT_TRUE(fs::is_regular_file(kept / "sweep.log"));
+    EXPECT_EQ(run_json(kept)["status"], "failed");
+    if (attempt == 1) {
+      EXPECT_EQ(test::read_text(kept / "run.json"), first_json);
+      EXPECT_EQ(test::read_text(kept / "sweep.log"), first_log);
+    }
+  }
+  // the completed point is neither run again nor moved
+  EXPECT_FALSE(fs::exists(s / "attempts" / "strain=0-1"));
+  EXPECT_EQ(run_json(s / "points" / "strain=0")["status"], "completed");
+}
+
 TEST(Sweep, ContinuationRefusesAnUnknownStepAndDecreasingValues) {
   TempDir dir("sweep_bad");
   std::string out;
