@@ -783,7 +783,18 @@ void check_tabulated(const fs::path& folder, const SweepOptions& o) {
 SweepResult tabulate(const SweepOptions& o, PluginRegistry& registry, bool check_folder) {
   SweepResult result;
   const CollectedTable t = collect_table(o, registry, result);
-  if (check_folder) check_tabulated(result.folder, o);
+  std::shared_ptr<void> lock;
+  if (check_folder) {
+    check_tabulated(result.folder, o);
+    // --table-only: not while the sweep runs (its points are not all
+    // there yet, and it writes the table itself when it ends)
+    try {
+      lock = lock_folder(result.folder);
+    } catch (const Error&) {
+      throw Error(result.folder.string() + ": its sweep is still running (it holds sweep.lock); nothing was touched. "
+                  "It writes its table and plots when it ends; --table-only is for a sweep that has stopped");
+    }
+  }
   return write_table_and_plots(o, t, result);
 }
 }  // namespace

@@ -632,7 +632,8 @@ TEST(Sweep, ASecondSweepIntoARunningOnesFolderIsRefused) {
                              args + " > '" + (dir / "second.log").string() + "' 2>&1; echo $? > '" +
                              (dir / "second.rc").string() + "'; " + exe + args + " --force > '" +
                              (dir / "third.log").string() + "' 2>&1; echo $? > '" + (dir / "third.rc").string() +
-                             "'; kill -TERM $p; wait $p";
+                             "'; " + exe + args + " --table-only > '" + (dir / "table.log").string() +
+                             "' 2>&1; echo $? > '" + (dir / "table.rc").string() + "'; kill -TERM $p; wait $p";
   test::write_text(dir / "twice.sh", script + "\n");
   ASSERT_EQ(std::system(("sh '" + (dir / "twice.sh").string() + "'").c_str()) >> 8, 128 + 15)
       << test::read_text(dir / "first.log");
@@ -645,6 +646,12 @@ TEST(Sweep, ASecondSweepIntoARunningOnesFolderIsRefused) {
   EXPECT_NE(test::read_text(dir / "third.log").find("another myodem sweep is running in this folder"),
             std::string::npos)
       << test::read_text(dir / "third.log");
+  // nor is its table rebuilt under it (its points are not there yet)
+  EXPECT_EQ(test::read_text(dir / "table.rc"), "2\n") << test::read_text(dir / "table.log");
+  EXPECT_NE(test::read_text(dir / "table.log").find("its sweep is still running (it holds sweep.lock); nothing was "
+                                                     "touched"),
+            std::string::npos)
+      << test::read_text(dir / "table.log");
   EXPECT_EQ(run_json(dir / "s" / "points" / "strain=0")["status"], "interrupted");  // the first's, told by it
   EXPECT_FALSE(fs::exists(dir / "s" / "sweep.lock"));  // removed when the first ended
 }
