@@ -219,6 +219,8 @@ struct Reader {
   // --set values ("name=value") of the parameters it used, directly or
   // through other parameters, by (line, attribute)
   mutable std::map<std::pair<int, std::string>, std::vector<std::string>> from_set_of;
+  // the parameters some attribute (or another parameter's value) takes, ${name}
+  mutable std::set<std::string> used;
 
   // " (from --set name=value)" for an attribute whose value came from the
   // command line, "" otherwise
@@ -271,6 +273,7 @@ struct Reader {
       // stretch_duration="0.5+0.5", "${stretch_duration}/2" is (0.5+0.5)/2,
       // not 0.5+0.25. A plain number, a whole attribute and a text value
       // ("relax", "single-fiber") go in as they are.
+      used.insert(name);
       const bool whole = open == 0 && close + 1 == text.size();
       out += whole || !is_compound_number(decl->value) ? decl->value : "(" + decl->value + ")";
       auto& from = from_set_of[{line, attribute}];
@@ -1080,6 +1083,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   xmlDocDumpFormatMemoryEnc(xml.doc, &buffer, &size, "UTF-8", 1);
   experiment->document_as_run.assign(reinterpret_cast<const char*>(buffer), size);
   xmlFree(buffer);
+  experiment->used_params = reader.used;
   return experiment;
 }
 

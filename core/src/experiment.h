@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -108,6 +109,9 @@ struct Experiment {
   // force_paths: sets whose net force the run breaks down by force plugin
   // at the end of each time step (force_paths.csv)
   std::vector<std::string> force_paths;
+  // the parameters some attribute or parameter value takes (${name}): a
+  // sweep of one that none takes would run the same model at every value
+  std::set<std::string> used_params;
   std::vector<ParamDecl> params;
   std::vector<std::unique_ptr<PluginInstance>> instances;
   std::vector<StepSpec> steps;

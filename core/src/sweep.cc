@@ -314,6 +314,13 @@ bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted
   return true;
 }
 
+// A swept parameter that no attribute takes: every point would be the same
+std::string unused_parameter_message(const fs::path& file, const std::string& option, const std::string& name) {
+  return file.string() + ": " + option + " " + name + ": no attribute takes ${" + name +
+         "} (nor another parameter's value): every point would run the same model; use the parameter in the "
+         "attribute it is meant to change (e.g. strain=\"${" + name + "}\")";
+}
+
 // With check_only, refuses what prepare_sweep would refuse (the experiment
 // at its first and last values, --continuation, a folder holding something
 // else) and touches nothing: a family checks every curve so before it
@@ -326,6 +333,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   // an error in a swept value names --vary, not --set
   const std::map<std::string, std::string> options = {{o.variable, "--vary " + o.variable + "=..."}};
   auto experiment = load_experiment(o.experiment_file, first, registry, options);
+  if (!experiment->used_params.count(o.variable)) throw Error(unused_parameter_message(o.experiment_file, "--vary", o.variable));
   if (o.values.size() > 1) {
     auto last = o.overrides;
     last[o.variable] = format_number(o.values.back());
@@ -812,6 +820,7 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     const auto experiment = load_experiment(o.experiment_file, plain, registry);
     if (!experiment->param(by))
       throw Error(o.experiment_file.string() + ": --by " + by + ": the experiment declares no parameter '" + by + "'");
+    if (!experiment->used_params.count(by)) throw Error(unused_parameter_message(o.experiment_file, "--by", by));
     family.folder = o.out.empty() ? fs::path(default_folder(*experiment, o.variable).string() + "-by-" + by) : o.out;
   }
   // one ordinary sweep (a curve) per value of `by`, each in its folder;

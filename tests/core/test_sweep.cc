@@ -775,6 +775,42 @@ TEST(Sweep, AFailedPointRunAgainKeepsItsEarlierAttempt) {
   EXPECT_EQ(run_json(s / "points" / "strain=0")["status"], "completed");
 }
 
+// A parameter no attribute takes would give the same point at every value:
+// refused (--vary and --by) before any folder is made
+TEST(Sweep, AParameterNoAttributeTakesIsRefused) {
+  TempDir dir("sweep_unused");
+  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
+  const std::string key = "strain=\"${strain}\"";
+  ASSERT_NE(xml.find(key), std::string::npos);
+  xml.replace(xml.find(key), key.size(), "strain=\"0.1\"");
+  ASSERT_EQ(xml.find("${strain}"), std::string::npos);
+  const fs::path file = dir / "fixed.xml";
+  test::write_text(file, xml);
+  std::string out;
+  EXPECT_EQ(run_myodem("sweep '" + file.string() + "' --vary strain=0:0.2:0.1" + kRelax + " --out '" +
+                           (dir / "s").string() + "'",
+                       &out),
+            2)
+      << out;
+  EXPECT_NE(out.find("--vary strain: no attribute takes ${strain} (nor another parameter's value): every point "
+                     "would run the same model"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary alpha_max=0.5,1 --by strain=0,0.1" +
+                           kRelax + " --out '" + (dir / "f").string() + "'",
+                       &out),
+            0)
+      << out;  // strain is taken in the scenario itself
+  EXPECT_EQ(run_myodem("sweep '" + file.string() + "' --vary alpha_max=0.5,1 --by strain=0,0.1" + kRelax +
+                           " --out '" + (dir / "g").string() + "'",
+                       &out),
+            2)
+      << out;
+  EXPECT_NE(out.find("--by strain: no attribute takes ${strain}"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir / "s"));
+  EXPECT_FALSE(fs::exists(dir / "g"));
+}
+
 TEST(Sweep, ContinuationRefusesAnUnknownStepAndDecreasingValues) {
   TempDir dir("sweep_bad");
   std::string out;
