@@ -105,6 +105,69 @@ std::string experiment_physics(const std::string& document) {
   return out;
 }
 
+namespace {
+// the attributes of an element, by name
+std::map<std::string, std::string> attributes_by_name(xmlNode* n) {
+  std::map<std::string, std::string> out;
+  for (xmlAttr* a = n->properties; a; a = a->next) {
+    xmlChar* v = xmlNodeListGetString(n->doc, a->children, 1);
+    out[reinterpret_cast<const char*>(a->name)] = v ? reinterpret_cast<const char*>(v) : "";
+    xmlFree(v);
+  }
+  return out;
+}
+
+std::string element_of(xmlNode* n) {
+  return "<" + std::string(reinterpret_cast<const char*>(n->name)) + "> (line " + std::to_string(xmlGetLineNo(n)) + ")";
+}
+
+xmlNode* next_element(xmlNode* n) {
+  while (n && n->type != XML_ELEMENT_NODE) n = n->next;
+  return n;
+}
+
+// the first difference below (and at) two elements, "" if none
+std::string first_difference(xmlNode* was, xmlNode* now) {
+  if (!xmlStrEqual(was->name, now->name))
+    return element_of(now) + ": was <" + reinterpret_cast<const char*>(was->name) + "> here";
+  const auto a = attributes_by_name(was), b = attributes_by_name(now);
+  for (const auto& [name, value] : b) {
+    const auto it = a.find(name);
+    if (it == a.end()) return element_of(now) + ": attribute '" + name + "' is new ('" + value + "')";
+    if (it->second != value)
+      return element_of(now) + ": attribute '" + name + "' was '" + it->second + "', is '" + value + "'";
+  }
+  for (const auto& [name, value] : a)
+    if (!b.count(name)) return element_of(now) + ": attribute '" + name + "' ('" + value + "') is gone";
+  xmlNode* x = next_element(was->children);
+  xmlNode* y = next_element(now->children);
+  for (; x && y; x = next_element(x->next), y = next_element(y->next)) {
+    const std::string d = first_difference(x, y);
+    if (!d.empty()) return d;
+  }
+  if (y) return element_of(y) + " is new";
+  if (x) return "<" + std::string(reinterpret_cast<const char*>(x->name)) + "> after " + element_of(now) +
+                "'s last element is gone";
+  return "";
+}
+}  // namespace
+
+std::string experiment_difference(const std::string& was, const std::string& now) {
+  auto read = [](const std::string& text) {
+    xmlDocPtr doc = xmlReadMemory(text.data(), static_cast<int>(text.size()), "experiment.xml", nullptr,
+                                  XML_PARSE_NONET | XML_PARSE_NOBLANKS | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+    if (doc && xmlDocGetRootElement(doc)) strip_presentation(xmlDocGetRootElement(doc));
+    return doc;
+  };
+  xmlDocPtr a = read(was), b = read(now);
+  std::string out;
+  if (a && b && xmlDocGetRootElement(a) && xmlDocGetRootElement(b))
+    out = first_difference(xmlDocGetRootElement(a), xmlDocGetRootElement(b));
+  if (a) xmlFreeDoc(a);
+  if (b) xmlFreeDoc(b);
+  return out;
+}
+
 std::pair<std::string, std::string> parse_assignment(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0)

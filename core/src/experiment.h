@@ -143,6 +143,11 @@ std::unique_ptr<Experiment> load_experiment(
 // Two documents that differ only there give the same points.
 std::string experiment_physics(const std::string& document);
 
+// Where two documents' physics (experiment_physics) first differ, for a
+// message: "<BondSpring> (line 52): attribute 'young_modulus' was '37.44e3',
+// is '40e3'" (the line of the `now` document); "" if they do not.
+std::string experiment_difference(const std::string& was, const std::string& now);
+
 // Parses "name=value" (for --set). Throws Error.
 std::pair<std::string, std::string> parse_assignment(const std::string& text);
 

@@ -406,12 +406,15 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
       std::ifstream in(dir / "experiment.xml");
       std::stringstream was;
       was << in.rdbuf();
-      if (experiment_physics(was.str()) !=
-          experiment_physics(load_experiment(o.experiment_file, overrides, registry)->document_as_run))
+      const std::string now = load_experiment(o.experiment_file, overrides, registry)->document_as_run;
+      if (experiment_physics(was.str()) != experiment_physics(now)) {
+        const std::string where = experiment_difference(was.str(), now);
         throw Error(dir.string() + " was run from another version of " + o.experiment_file.string() +
                     " (its experiment.xml differs from what the file gives now, beyond comments, docs, the table "
-                    "and the plots); nothing was touched. --table-only rebuilds the table and plots from the points "
+                    "and the plots" + (where.empty() ? std::string() : "; first at " + where) +
+                    "); nothing was touched. --table-only rebuilds the table and plots from the points "
                     "as they are; --force runs every point again; or use --out for a new folder");
+      }
     }
   if (check_only) return plan;
   // the lock first: no other sweep runs here from now on (a --force of

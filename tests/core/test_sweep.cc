@@ -548,6 +548,12 @@ TEST(Sweep, AnEditedExperimentDoesNotResumeItsOldPoints) {
   const std::string before = test::read_text(dir / "s" / "table.csv");
   EXPECT_EQ(run_myodem(args, &out), 2) << out;
   EXPECT_NE(out.find("was run from another version of"), std::string::npos) << out;
+  // it says where: the element, its line in the file, the attribute and both values
+  const int fmax_line = 1 + static_cast<int>(std::count(xml.begin(), xml.begin() + static_cast<long>(at), '\n'));
+  EXPECT_NE(out.find("first at <Param> (line " + std::to_string(fmax_line) + "): attribute 'value' was '0.3', is "
+                     "'0.6'"),
+            std::string::npos)
+      << out;
   EXPECT_FALSE(fs::exists(dir / "s" / "points" / "strain=0.1"));
   EXPECT_EQ(test::read_text(dir / "s" / "table.csv"), before);
   EXPECT_EQ(run_myodem(args + " --table-only", &out), 1) << out;  // one point missing
