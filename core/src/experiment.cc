@@ -320,6 +320,10 @@ struct Reader {
       const ParamDecl* decl = nullptr;
       for (const auto& p : known)
         if (p.name == name) decl = &p;
+      if (!decl && element == "Param" && param_lines.count(name) && param_lines.at(name) == line)
+        fail(line, element, attribute,
+             "parameter '" + name + "' cannot take its own value ('${" + name + "}' in its own value): give a "
+             "number, or an expression of the parameters declared before it");
       if (!decl && param_lines.count(name))
         fail(line, element, attribute,
              "parameter '${" + name + "}' is declared later, at line " + std::to_string(param_lines.at(name)) +

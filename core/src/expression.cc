@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <regex>
 
 #include "myodem/error.h"
 
@@ -58,7 +59,13 @@ double run_parser(const std::string& text,
     if (finite_only && !std::isfinite(result)) throw Error("bad number '" + shown(text) + "': the result is not finite");
     return result;
   } catch (const mu::Parser::exception_type& e) {
-    throw Error("bad number '" + shown(text) + "': " + shown(e.GetMsg()));
+    // "800 MPa", "134mm": a number with a unit
+    static const std::regex with_unit(R"(\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\s*[A-Za-z%][A-Za-z0-9/^%]*\s*)");
+    const std::string hint = std::regex_match(text, with_unit)
+                                 ? " (values are plain numbers in the attribute's unit, SI: m, Pa, N, s; e.g. 800e6 "
+                                   "for 800 MPa, 134e-3 for 134 mm; `myodem describe` gives each attribute's unit)"
+                                 : "";
+    throw Error("bad number '" + shown(text) + "': " + shown(e.GetMsg()) + hint);
   }
 }
 }  // namespace

@@ -829,6 +829,8 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
   // one ordinary sweep (a curve) per value of `by`, each in its folder;
   // every curve's experiment is checked before anything runs
   std::vector<SweepOptions> curves;
+  std::string by_option = "--by " + by + "=";
+  for (std::size_t k = 0; k < by_values.size(); ++k) by_option += (k ? "," : "") + format_number(by_values[k]);
   for (double b : by_values) {
     SweepOptions c = o;
     c.overrides[by] = format_number(b);
@@ -836,7 +838,8 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     c.force = false;  // a family's --force empties the whole family folder
     auto first = c.overrides;
     first[o.variable] = format_number(o.values.front());
-    load_experiment(o.experiment_file, first, registry);
+    // an error in a curve's value names --by (and --vary), not --set
+    load_experiment(o.experiment_file, first, registry, {{by, by_option}, {o.variable, "--vary " + o.variable + "=..."}});
     curves.push_back(c);
   }
   // the family folder holds one family: refuse to mix (a plain sweep's

@@ -199,7 +199,10 @@ inline Plan make_plan(const Config& c) {
                       mm(c.muscle_width) + ", " + std::to_string(c.aponeurosis_layers) +
                       " aponeurosis layers each side) has " + std::to_string(n_c) + " elements, fewer than the " +
                       std::to_string(need) + " needed by " + std::to_string(c.finger_length) +
-                      "-element fingers at both ends and a fiber of at least 2 elements";
+                      "-element fingers at both ends and a fiber of at least 2 elements; give smaller elements, "
+                      "fewer aponeurosis layers or shorter fingers (the tests' coarse model: element_radius 1 mm, "
+                      "aponeurosis_layers 1, finger_length 1; in pennate_mtc.xml --set aponeurosis_layers=1 --set "
+                      "finger_length=1)";
     if (bare < 2) throw LayoutError("element_radius", "too large: " + why);
     if (detail::chain_count(span_of(c.aponeurosis_layers), s, p.sin_a) < 2)
       throw LayoutError("aponeurosis_layers", why);

@@ -314,6 +314,9 @@ TEST(Sweep, AFamilyRefusesBadParametersBeforeAnyFolder) {
                        &out),
             2);
   EXPECT_NE(out.find("--vary strain=0,0.1,0: the value 0 is given twice (values 1 and 3)"), std::string::npos) << out;
+  // a value out of a plugin's range is named as --by's
+  EXPECT_EQ(run_myodem(base + " --by alpha_max=0.5,3", &out), 2);
+  EXPECT_NE(out.find("got 3 (from --by alpha_max=0.5,3 (the point alpha_max=3))"), std::string::npos) << out;
   // none of the refusals above made the folder they name
   EXPECT_FALSE(fs::exists(dir / "f"));
   // a swept name the experiment does not declare is named as --vary's; the

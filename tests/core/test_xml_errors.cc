@@ -376,6 +376,43 @@ TEST(XmlErrors, AParameterInAnotherUnitThanItsAttributeIsRefused) {
   }
 }
 
+// A parameter taking its own value, and a number written with its unit,
+// say what they are
+TEST(XmlErrors, ASelfReferenceAndANumberWithAUnitSaySo) {
+  const std::string xml = R"(<Experiment format="1">
+  <Param name="modulus" value="37.44e3" unit="Pa"/>
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="${modulus}"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+  test::TempDir tmp("xmlerr_self");
+  test::write_text(tmp / "e.xml", xml);
+  try {
+    load_experiment(tmp / "e.xml", {{"modulus", "${modulus}*2"}}, test::registry());
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("parameter 'modulus' cannot take its own value"), std::string::npos)
+        << e.what();
+  }
+  std::string own = xml;
+  own.replace(own.find("value=\"37.44e3\""), 15, "value=\"${modulus}\"");
+  expect_input_error(own, {2, "Param", "value", {"cannot take its own value"}});
+  for (const std::string with_unit : {"37.44kPa", "37440Pa"})  // (the run command line is not quoted)
+    expect_input_error(xml, {6, "BondSpring", "young_modulus", {"values are plain numbers in the attribute's unit"}},
+                       {{"modulus", with_unit}});
+  // a bad number without a unit gets no such hint
+  try {
+    test::write_text(tmp / "f.xml", std::string(xml).replace(xml.find("${modulus}\"/>"), 10, "2*x"));
+    load_experiment(tmp / "f.xml", {}, test::registry());
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find("plain numbers"), std::string::npos) << e.what();
+  }
+}
+
 TEST(XmlErrors, BadExpression) {
   expect_input_error(R"(<Experiment format="1">
   <Step label="build">
