@@ -99,7 +99,7 @@ class ConstantPull final : public myodem::Plugin {
       record_->elements = model.set(config_.set);
     }
     if (record_->elements.empty())
-      throw myodem::Error("ConstantPull: set '" + config_.set + "' is empty");
+      throw myodem::Error("set '" + config_.set + "' is empty");
     const myodem::State& s = model.state();
     const std::vector<double>& x =
         config_.axis == 0 ? s.px : config_.axis == 1 ? s.py : s.pz;

@@ -81,7 +81,7 @@ class ActiveFiberLaw final : public myodem::Plugin {
     Model& model = ctx.model;
     if (!model.has_bond_family(config_.family) ||
         model.find_bond_family(config_.family).size() == 0)
-      throw myodem::Error("ActiveFiberLaw: bond family '" + config_.family +
+      throw myodem::Error("bond family '" + config_.family +
                           "' has no bonds");
     const myodem::BondFamily& family = model.find_bond_family(config_.family);
 
@@ -104,7 +104,7 @@ class ActiveFiberLaw final : public myodem::Plugin {
     } else {
       if (!model.has_quantity(config_.alpha_quantity))
         throw myodem::Error(
-            "ActiveFiberLaw: quantity '" + config_.alpha_quantity +
+            "quantity '" + config_.alpha_quantity +
             "' (alpha) is not published; declare its AlphaRamp before this "
             "ActiveFiberLaw" +
             myodem::did_you_mean(config_.alpha_quantity,

@@ -123,7 +123,7 @@ class BondSpring final : public myodem::Plugin {
     Model& model = ctx.model;
     if (!model.has_bond_family(config_.family) ||
         model.find_bond_family(config_.family).size() == 0)
-      throw myodem::Error("BondSpring: bond family '" + config_.family +
+      throw myodem::Error("bond family '" + config_.family +
                           "' has no bonds in the model as built (a builder makes a family's bonds only where "
                           "its elements have such neighbours, e.g. no ECM between fibers with a single fiber): "
                           "build a model that has them, or leave this BondSpring out (if=\"0\")");
@@ -144,7 +144,7 @@ class BondSpring final : public myodem::Plugin {
       const Index i = family.first[b], j = family.second[b];
       const double rest_length = family.rest_length[b];
       if (!(rest_length > 0.0))
-        throw myodem::Error("BondSpring: bond " + std::to_string(b) +
+        throw myodem::Error("bond " + std::to_string(b) +
                             " of family '" + config_.family +
                             "' has a zero rest length");
       const double mean_radius = 0.5 * (s.radius[i] + s.radius[j]);

@@ -64,7 +64,7 @@ class ForceSensor final : public myodem::Plugin {
     for (const std::string& name : config_.quantities) {
       if (!model.has_quantity(name))
         throw myodem::Error(
-            "ForceSensor: no published quantity '" + name + "'" +
+            "no published quantity '" + name + "'" +
             myodem::did_you_mean(name, model.quantity_names()));
       const myodem::Quantity& q = model.quantity(name);
       columns_.push_back({q.name, q.unit, q.value});
@@ -76,15 +76,15 @@ class ForceSensor final : public myodem::Plugin {
       std::error_code ec;
       std::filesystem::create_directories(path_.parent_path(), ec);
       if (ec)
-        throw myodem::Error("ForceSensor: cannot create folder '" +
+        throw myodem::Error("cannot create folder '" +
                             path_.parent_path().string() + "': " + ec.message());
     }
     if (std::filesystem::exists(path_))
-      throw myodem::Error("ForceSensor: '" + path_.string() +
+      throw myodem::Error("'" + path_.string() +
                           "' already exists (output is never overwritten)");
     file_.reset(std::fopen(path_.c_str(), "wx"));
     if (!file_)
-      throw myodem::Error("ForceSensor: cannot create '" + path_.string() +
+      throw myodem::Error("cannot create '" + path_.string() +
                           "': " + std::strerror(errno));
 
     // header: time, step, step label, then one column per quantity
@@ -131,7 +131,7 @@ class ForceSensor final : public myodem::Plugin {
 
   void flush() {
     if (std::fflush(file_.get()) != 0 || std::ferror(file_.get()))
-      throw myodem::Error("ForceSensor: writing '" + path_.string() +
+      throw myodem::Error("writing '" + path_.string() +
                           "' failed: " + std::strerror(errno));
   }
 

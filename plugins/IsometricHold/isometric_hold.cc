@@ -92,10 +92,10 @@ class IsometricHold final : public myodem::Plugin {
     fixed_ = model.set(config_.fixed_set);
     moving_ = model.set(config_.moving_set);
     if (fixed_.empty())
-      throw myodem::Error("IsometricHold: set '" + config_.fixed_set +
+      throw myodem::Error("set '" + config_.fixed_set +
                           "' (fixed) is empty");
     if (moving_.empty())
-      throw myodem::Error("IsometricHold: set '" + config_.moving_set +
+      throw myodem::Error("set '" + config_.moving_set +
                           "' (moving) is empty");
     {
       std::vector<Index> a = fixed_, b = moving_, common;
@@ -104,7 +104,7 @@ class IsometricHold final : public myodem::Plugin {
       std::set_intersection(a.begin(), a.end(), b.begin(), b.end(),
                             std::back_inserter(common));
       if (!common.empty())
-        throw myodem::Error("IsometricHold: sets '" + config_.fixed_set +
+        throw myodem::Error("sets '" + config_.fixed_set +
                             "' and '" + config_.moving_set + "' share " +
                             std::to_string(common.size()) +
                             " element(s), e.g. element " +

@@ -88,7 +88,7 @@ using File = std::unique_ptr<std::FILE, FileCloser>;
 File create_new(const fs::path& path) {
   File f(std::fopen(path.c_str(), "wx"));
   if (!f)
-    throw myodem::Error("ModelPicture: cannot create '" + path.string() + "': " +
+    throw myodem::Error("cannot create '" + path.string() + "': " +
                         (errno == EEXIST ? std::string("it already exists (output is never overwritten)")
                                          : std::string(std::strerror(errno))));
   return f;
@@ -98,7 +98,7 @@ void close_checked(File& f, const fs::path& path) {
   const bool ok = std::fflush(f.get()) == 0 && !std::ferror(f.get());
   const int e = errno;
   if (std::fclose(f.release()) != 0 || !ok)
-    throw myodem::Error("ModelPicture: writing '" + path.string() + "' failed: " + std::strerror(e));
+    throw myodem::Error("writing '" + path.string() + "' failed: " + std::strerror(e));
 }
 
 // "a, b, c"
@@ -168,13 +168,13 @@ class ModelPicture final : public myodem::Plugin {
     for (const fs::path& png : pictures(ctx))
       for (const fs::path& f : {png, with_extension(png, ".gp"), with_extension(png, ".dat")})
         if (fs::exists(f))
-          throw myodem::Error("ModelPicture: '" + f.string() + "' already exists (output is never overwritten)");
+          throw myodem::Error("'" + f.string() + "' already exists (output is never overwritten)");
     if (std::system("command -v gnuplot >/dev/null 2>&1") != 0)
       throw myodem::Error(
-          "ModelPicture: gnuplot not found (install the Debian package gnuplot-nox); "
+          "gnuplot not found (install the Debian package gnuplot-nox); "
           "it draws " + (ctx.run_dir / config_.file).string());
     if (ctx.model.element_count() == 0)
-      throw myodem::Error("ModelPicture: the model has no elements to draw");
+      throw myodem::Error("the model has no elements to draw");
     // the hidden materials, by id
     std::vector<std::string> names;
     for (const auto& m : ctx.model.materials()) names.push_back(m.name);
@@ -192,7 +192,7 @@ class ModelPicture final : public myodem::Plugin {
                               const std::string& name, const std::vector<std::string>& names) {
     const auto it = std::find(names.begin(), names.end(), name);
     if (it == names.end())
-      throw myodem::Error("ModelPicture: attribute '" + attribute + "': no " + what + " '" + name + "'" +
+      throw myodem::Error("attribute '" + attribute + "': no " + what + " '" + name + "'" +
                           myodem::did_you_mean(name, names) + "; the " + whats + " are " + join(names));
     return static_cast<std::size_t>(it - names.begin());
   }
@@ -231,7 +231,7 @@ class ModelPicture final : public myodem::Plugin {
       std::error_code ec;
       fs::create_directories(png.parent_path(), ec);
       if (ec)
-        throw myodem::Error("ModelPicture: cannot create folder '" + png.parent_path().string() +
+        throw myodem::Error("cannot create folder '" + png.parent_path().string() +
                             "': " + ec.message());
     }
     const fs::path data = with_extension(png, ".dat");
@@ -244,7 +244,7 @@ class ModelPicture final : public myodem::Plugin {
     for (std::size_t i = 0; i < n; ++i)
       if (!is_hidden(s.material[i])) shown.push_back(i);
     if (shown.empty())
-      throw myodem::Error("ModelPicture: every element is of a hidden material, nothing to draw");
+      throw myodem::Error("every element is of a hidden material, nothing to draw");
     // the key's entries (the bonds, each material present, drawn or not):
     // gnuplot stacks them, a row each, under the title
     std::vector<char> present(std::max<std::size_t>(materials.size(), 1), 0);
@@ -266,7 +266,7 @@ class ModelPicture final : public myodem::Plugin {
     }
     for (int a = 0; a < 3; ++a)
       if (!std::isfinite(lo[a]) || !std::isfinite(hi[a]))
-        throw myodem::Error("ModelPicture: an element position is not finite, nothing to draw");
+        throw myodem::Error("an element position is not finite, nothing to draw");
     double extent = 0.0;
     for (int a = 0; a < 3; ++a) extent = std::max(extent, hi[a] - lo[a]);
     if (!(extent > 0)) extent = 1.0;
@@ -479,7 +479,7 @@ class ModelPicture final : public myodem::Plugin {
     const std::string command = "cd " + shell_quote(script.parent_path().empty() ? "." : script.parent_path().string()) +
                                 " && gnuplot " + shell_quote(script.filename().string()) + " 2>&1";
     std::FILE* pipe = popen(command.c_str(), "r");
-    if (!pipe) throw myodem::Error("ModelPicture: cannot run gnuplot: " + std::string(std::strerror(errno)));
+    if (!pipe) throw myodem::Error("cannot run gnuplot: " + std::string(std::strerror(errno)));
     std::string output;
     char buffer[1024];
     while (std::size_t k = std::fread(buffer, 1, sizeof buffer, pipe)) output.append(buffer, k);
@@ -487,7 +487,7 @@ class ModelPicture final : public myodem::Plugin {
     const bool ok = status != -1 && WIFEXITED(status) && WEXITSTATUS(status) == 0;
     if (!ok || !fs::exists(png)) {
       if (output.size() > 2000) output = output.substr(0, 2000) + "...";
-      throw myodem::Error("ModelPicture: gnuplot failed on '" + script.string() + "' (exit status " +
+      throw myodem::Error("gnuplot failed on '" + script.string() + "' (exit status " +
                           std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : status) + ")" +
                           (output.empty() ? "" : ": " + output));
     }

@@ -84,7 +84,7 @@ class PennationSensor final : public myodem::Plugin {
     const auto& fibers = model.fibers();
     if (fibers.empty())
       throw myodem::Error(
-          "PennationSensor: the model has no fibers (Model::fibers is empty): build them first, "
+          "the model has no fibers (Model::fibers is empty): build them first, "
           "e.g. with BuildFiber (BuildLattice registers none)");
     auto angles = std::make_shared<FiberAngles>();
     angles->model = &model;
@@ -93,12 +93,12 @@ class PennationSensor final : public myodem::Plugin {
     for (std::size_t f = 0; f < fibers.size(); ++f) {
       const auto& chain = fibers[f];
       if (chain.size() < 2)
-        throw myodem::Error("PennationSensor: fiber " + std::to_string(f) + " has " +
+        throw myodem::Error("fiber " + std::to_string(f) + " has " +
                             std::to_string(chain.size()) + " element(s); a direction needs two");
       const Index a = chain.front(), b = chain.back();
       const double dx = s.px[b] - s.px[a], dy = s.py[b] - s.py[a], dz = s.pz[b] - s.pz[a];
       if (!(dx * dx + dy * dy + dz * dz > 0))
-        throw myodem::Error("PennationSensor: fiber " + std::to_string(f) +
+        throw myodem::Error("fiber " + std::to_string(f) +
                             " has coincident end elements (" + std::to_string(a) + " and " +
                             std::to_string(b) + "): no direction");
       angles->first.push_back(a);

@@ -209,14 +209,14 @@ struct FileCloser {
 void write_file(const fs::path& path, const std::string& text, const char* mode) {
   std::unique_ptr<std::FILE, FileCloser> f(std::fopen(path.c_str(), mode));
   if (!f)
-    throw myodem::Error("VtkWriter: cannot create '" + path.string() + "': " +
+    throw myodem::Error("cannot create '" + path.string() + "': " +
                         (errno == EEXIST ? std::string("it already exists (output is never overwritten)")
                                          : std::string(std::strerror(errno))));
   const bool ok = std::fwrite(text.data(), 1, text.size(), f.get()) == text.size() &&
                   std::fflush(f.get()) == 0;
   const int e = errno;
   if (std::fclose(f.release()) != 0 || !ok)
-    throw myodem::Error("VtkWriter: writing '" + path.string() + "' failed: " + std::strerror(e));
+    throw myodem::Error("writing '" + path.string() + "' failed: " + std::strerror(e));
 }
 
 // ---------------------------------------------------------------------------
@@ -247,15 +247,15 @@ class VtkWriter final : public myodem::Plugin {
     std::error_code ec;
     if (fs::exists(dir_, ec)) {
       if (!fs::is_directory(dir_, ec))
-        throw myodem::Error("VtkWriter: '" + dir_.string() + "' exists and is not a folder");
+        throw myodem::Error("'" + dir_.string() + "' exists and is not a folder");
       if (!fs::is_empty(dir_, ec))
-        throw myodem::Error("VtkWriter: folder '" + dir_.string() +
+        throw myodem::Error("folder '" + dir_.string() +
                             "' exists and is not empty (output is never overwritten): "
                             "choose another folder");
     }
     fs::create_directories(dir_, ec);
     if (ec)
-      throw myodem::Error("VtkWriter: cannot create folder '" + dir_.string() + "': " + ec.message());
+      throw myodem::Error("cannot create folder '" + dir_.string() + "': " + ec.message());
     write_snapshot(ctx);
   }
 
@@ -506,7 +506,7 @@ class VtkWriter final : public myodem::Plugin {
     std::error_code ec;
     fs::rename(temp, pvd, ec);
     if (ec)
-      throw myodem::Error("VtkWriter: cannot rename '" + temp.string() + "' to '" + pvd.string() +
+      throw myodem::Error("cannot rename '" + temp.string() + "' to '" + pvd.string() +
                           "': " + ec.message());
   }
 
