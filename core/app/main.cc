@@ -243,7 +243,9 @@ int main(int argc, char** argv) {
         std::vector<std::string> names = registry.names();
         for (const HostElement& e : host_elements()) names.push_back(e.name);
         std::fprintf(stderr, "myodem: no plugin or element '%s'%s; `myodem plugins` lists the plugins, and "
-                     "Experiment, Param, Step, SweepTable, Column and SweepPlot are the file's own elements\n",
+                     "Experiment, Param, Step, SweepTable, Column and SweepPlot are the file's own elements (a "
+                     "plugin of your own: put its folder or library in MYODEM_PLUGIN_PATH; <Experiment "
+                     "plugin_path> loads it for that file only)\n",
                      describe_name.c_str(), did_you_mean(describe_name, names).c_str());
         return kBadInput;
       }

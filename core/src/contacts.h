@@ -4,7 +4,7 @@
 // grouped in blocks of about `block_size` spatially close elements; each
 // block is a dSimpleSpace inside one top-level dHashSpace. One flat hash
 // space would allocate an n x n bit matrix on every dSpaceCollide
-// (ARCHITECTURE.md section 3); with blocks, the top-level space holds only
+// (README.md, "How it works"); with blocks, the top-level space holds only
 // n/block_size geoms. For a pair of overlapping blocks only the geoms whose
 // box overlaps the other block's box are passed to dSpaceCollide2.
 //

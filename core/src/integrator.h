@@ -1,5 +1,5 @@
 // The host's explicit integrator (ODE is not in the time loop: dWorldStep is
-// several times slower than this plain kernel, ARCHITECTURE.md section 3).
+// several times slower than this plain kernel; README.md, "How it works").
 #pragma once
 
 #include <cstddef>

@@ -1,5 +1,5 @@
 // One run of an experiment: the build steps, then the time loop of each
-// time step as a flat list of named, timed phases (ARCHITECTURE.md s. 4).
+// time step as a flat list of named, timed phases (README.md, "How it works").
 #pragma once
 
 #include <array>

@@ -409,6 +409,8 @@ TEST(Cli, DescribeUnknownPluginFails) {
   EXPECT_EQ(test::run_myodem("describe Nope", &output), 2) << output;
   EXPECT_NE(output.find("no plugin or element 'Nope'"), std::string::npos) << output;
   EXPECT_NE(output.find("myodem plugins"), std::string::npos) << output;
+  EXPECT_NE(output.find("a plugin of your own: put its folder or library in MYODEM_PLUGIN_PATH"), std::string::npos)
+      << output;
   // a near miss gets the nearest name, a plugin's or the file's own element's
   EXPECT_EQ(test::run_myodem("describe BondSprng", &output), 2) << output;
   EXPECT_NE(output.find("did you mean 'BondSpring'"), std::string::npos) << output;

@@ -5,7 +5,7 @@
 // object registers its descriptors through one extern "C" entry point,
 // written with MYODEM_PLUGIN_LIBRARY (see the end of this file).
 //
-// One time step runs these phases, in this order (ARCHITECTURE.md section 4):
+// One time step runs these phases, in this order (README.md, "How it works"):
 //   1. begin_step   plugins   time-dependent controls (AlphaRamp)
 //   2. clear forces host
 //   3. contacts     host      Verlet candidate list, refreshed through ODE
@@ -181,8 +181,10 @@ void run_tasks(int threads, std::size_t tasks, Task&& task) {
 }
 
 // The tangent stiffness matrix K = -df/dx (N/m) of the current
-// configuration, assembled by the host for solver="newton" from what each
-// force plugin adds (Plugin::add_tangent). Element blocks are 3x3.
+// configuration, assembled by the host from what each force plugin adds
+// (Plugin::add_tangent): for solver="newton" as the matrix, for
+// solver="relax" as its row sums (the fictitious masses). Element blocks
+// are 3x3.
 class TangentStiffness {
  public:
   virtual ~TangentStiffness() = default;
@@ -243,7 +245,7 @@ class Plugin {
   // highest frequency by max_i 2*k_i/m_i, Gershgorin). Called after init().
   virtual void add_stiffness(const Model&, std::span<double> /*k_per_element*/) const {}
 
-  // solver="newton": add the derivative of this plugin's force() (of the
+  // solver="newton" (and "relax", for its masses): add the derivative of this plugin's force() (of the
   // current configuration, Context as in force()) to k, and return true. A
   // force plugin that returns false (the default) is treated as a constant
   // force by the Newton solver, which then converges slower or not at all;
