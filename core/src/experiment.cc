@@ -1112,6 +1112,31 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         if (d.kind == "quantity") q.push_back(d.name);
       if (std::find(q.begin(), q.end(), col.quantity) == q.end())
         reader.fail(col.line, "Column", "quantity", "unknown quantity '" + col.quantity + "'" + did_you_mean(col.quantity, q));
+      // a plugin's quantity exists from its start on: a builder's from its
+      // build step, another plugin's from its first time step (its init);
+      // read at the end of an earlier step, every row would be nan
+      for (std::size_t i = 0; i < experiment->instances.size(); ++i) {
+        const PluginInstance& inst = *experiment->instances[i];
+        const auto& dq = inst.declared_quantities;
+        if (std::find(dq.begin(), dq.end(), col.quantity) == dq.end()) continue;
+        const bool builds = inst.descriptor->phases & kBuild;
+        std::size_t from = experiment->steps.size(), at = experiment->steps.size();
+        for (std::size_t k = 0; k < experiment->steps.size(); ++k) {
+          const StepSpec& st = experiment->steps[k];
+          const bool starts = std::find(st.active.begin(), st.active.end(), i) != st.active.end() && (st.timed || builds);
+          if (starts && from == experiment->steps.size()) from = k;
+          if (st.label == col.step) at = k;
+        }
+        if (at < from)
+          reader.fail(col.line, "Column", "step",
+                      "quantity '" + col.quantity + "' is published by <" + inst.name() + "> (line " +
+                          std::to_string(inst.line) + ") " +
+                          (from < experiment->steps.size() ? "from step '" + experiment->steps[from].label + "' on"
+                                                           : "in no step") +
+                          ", so it does not exist yet at the end of step '" + col.step +
+                          "' (every row would be nan): read it at a later step");
+        break;
+      }
     }
     column_names.push_back(col.name);
   }

@@ -742,6 +742,38 @@ TEST(XmlErrors, SweepPlotFileIsAPngOfItsOwnInTheSweepFolder) {
   }
 }
 
+// A Column reads a quantity at the end of a step: a plugin's quantity exists
+// from the plugin's start (a builder's build step, another plugin's first
+// time step), so reading it at an earlier step is refused, not nan
+TEST(XmlErrors, AColumnReadsAQuantityOnlyWhereItExists) {
+  const std::string head = R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="37.44e3"/>
+  <BondSpring family="tendon" young_modulus="800e6"/>
+  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="0.01" stretch_duration="0.001"/>
+  <Step label="hold" duration="0.002"/>
+  <SweepTable>
+)";
+  expect_input_error(head + R"(    <Column name="F0" unit="N" quantity="hold.reaction" step="build"/>
+  </SweepTable>
+</Experiment>
+)",
+                     {10, "Column", "step",
+                      {"quantity 'hold.reaction' is published by <IsometricHold> (line 7) from step 'hold' on, so it "
+                       "does not exist yet at the end of step 'build'"}});
+  // a builder's quantity at its build step, and the host's, are there
+  test::TempDir tmp("xmlerr_column_step");
+  test::write_text(tmp / "ok.xml", head + R"(    <Column name="s0" unit="1" quantity="fiber.strain" step="build"/>
+    <Column name="t0" unit="s" quantity="time" step="build"/>
+    <Column name="F" unit="N" quantity="hold.reaction" step="hold"/>
+  </SweepTable>
+</Experiment>
+)");
+  EXPECT_NO_THROW(load_experiment(tmp / "ok.xml", {}, test::registry()));
+}
+
 // The experiment's name names its run folders: a plain name
 TEST(XmlErrors, ExperimentNameIsAPlainName) {
   expect_input_error(R"(<Experiment format="1" name="../../escape">
