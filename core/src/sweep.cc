@@ -675,6 +675,7 @@ CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, Sw
   const auto params = experiment->numeric_params();
   auto& rows = t.rows;
   auto& statuses = t.statuses;
+  std::set<std::string> unit_warned;  // columns whose unit is not their quantity's
   for (double v : o.values) {
     std::vector<double> row;
     const fs::path dir = result.folder / "points" / point_name(o.variable, v);
@@ -686,6 +687,17 @@ CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, Sw
     vars[o.variable] = v;
     for (const auto& col : columns) {
       double value = NAN;
+      if (!col.quantity.empty() && !col.unit.empty() && j.is_object() && j.contains("quantity_units") &&
+          j["quantity_units"].is_object() && j["quantity_units"].contains(col.quantity) &&
+          j["quantity_units"][col.quantity].is_string()) {
+        const std::string unit = j["quantity_units"][col.quantity].get<std::string>();
+        if (unit != col.unit && unit_warned.insert(col.name).second)
+          std::fprintf(stderr,
+                       "warning: %s:%d: <Column name=\"%s\">: unit '%s', but quantity '%s' is in '%s' (the points' "
+                       "run.json): the column holds its values in %s; give unit=\"%s\"\n",
+                       o.experiment_file.string().c_str(), col.line, col.name.c_str(), col.unit.c_str(),
+                       col.quantity.c_str(), unit.c_str(), unit.c_str(), unit.c_str());
+      }
       if (!col.quantity.empty()) {
         if (j.is_object() && j.contains("steps"))
           for (const auto& st : j["steps"])

@@ -820,6 +820,26 @@ TEST(Sweep, AParameterNoAttributeTakesIsRefused) {
   EXPECT_FALSE(fs::exists(dir / "g"));
 }
 
+// A Column's unit is its label: another unit than its quantity's (from the
+// points' run.json) is warned about, naming the line and both units
+TEST(Sweep, AColumnInAnotherUnitThanItsQuantityIsWarnedAbout) {
+  TempDir dir("sweep_unit");
+  std::string xml = test::read_text(test::scenario("single_fiber_isometric.xml"));
+  const std::string key = "<Column name=\"F_passive\" unit=\"N\"";
+  ASSERT_NE(xml.find(key), std::string::npos);
+  const int line = 1 + static_cast<int>(std::count(xml.begin(), xml.begin() + static_cast<long>(xml.find(key)), '\n'));
+  xml.replace(xml.find(key), key.size(), "<Column name=\"F_passive\" unit=\"kN\"");
+  test::write_text(dir / "kn.xml", xml);
+  std::string out;
+  EXPECT_EQ(sweep_two_points(dir / "kn.xml", dir / "s", &out), 0) << out;
+  EXPECT_NE(out.find("warning: " + (dir / "kn.xml").string() + ":" + std::to_string(line) +
+                     ": <Column name=\"F_passive\">: unit 'kN', but quantity 'hold.reaction' is in 'N'"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(sweep_two_points(test::scenario("single_fiber_isometric.xml"), dir / "t", &out), 0) << out;
+  EXPECT_EQ(out.find("warning:"), std::string::npos) << out;
+}
+
 TEST(Sweep, ContinuationRefusesAnUnknownStepAndDecreasingValues) {
   TempDir dir("sweep_bad");
   std::string out;
