@@ -102,12 +102,55 @@ def scenario_params(scenario):
     return {param.get("name"): param.get("value") for param in root.iter("Param")}
 
 
-def run_one(myodem, scenario, overrides, folder):
-    cmd = [myodem, "run", os.path.join(ROOT, "xml_scenarios", scenario), "--quiet", "--force", "--out", folder,
-           "--set", "strain=0"]
+def make_jobs(args, angles, extra, declared):
+    """(name, scenario, paper value, overrides, fibers) of each run, in the table's order."""
+    def protocol(scenario):
+        if args.protocol == "relax":
+            timing = dict(RELAX)
+            if args.resolution == "paper" and scenario in MTC_SCENARIOS:
+                timing["contact_skin"] = "3e-4"
+        else:
+            timing = dict(COARSE_TIMING) if args.resolution == "coarse" else dict(PAPER_TIMING)
+        if scenario in ANGLED and args.construction != "default":
+            timing["construction"] = args.construction
+        return timing
+
+    jobs = []
+    for name, scenario, paper, coarse, paper_fibers in ARCHITECTURES:
+        overrides = protocol(scenario)
+        if args.resolution == "coarse":
+            overrides.update(coarse)
+        overrides.update({k: v for k, v in extra.items() if k in declared[scenario]})
+        fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
+        if scenario in ANGLED:
+            name += ", " + overrides.get("construction", declared[scenario]["construction"])
+        jobs.append((name, scenario, paper, overrides, fibers))
+    for angle in angles:
+        overrides = protocol("pennate_mtc.xml")
+        if args.resolution == "coarse":
+            overrides.update(PENNATE_COARSE)
+        overrides["angle"] = angle
+        overrides.update({k: v for k, v in extra.items() if k in declared["pennate_mtc.xml"]})
+        fibers = int(overrides.get("fibers", 400))
+        jobs.append((f"pennate, {angle} deg", "pennate_mtc.xml", None, overrides, fibers))
+    return jobs
+
+
+def set_options(overrides):
+    out = ["--set", "strain=0"]
     for k, v in overrides.items():
         if v is not None:
-            cmd += ["--set", f"{k}={v}"]
+            out += ["--set", f"{k}={v}"]
+    return out
+
+
+def check_command(myodem, scenario, overrides):
+    return [myodem, "check", os.path.join(ROOT, "xml_scenarios", scenario)] + set_options(overrides)
+
+
+def run_one(myodem, scenario, overrides, folder):
+    cmd = [myodem, "run", os.path.join(ROOT, "xml_scenarios", scenario), "--quiet", "--force", "--out",
+           folder] + set_options(overrides)
     done = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     if not os.path.exists(os.path.join(folder, "run.json")):
         # refused before the run started (e.g. a bad parameter value): myodem's message
@@ -153,7 +196,15 @@ def main():
             sys.exit(f"--set {name}={extra[name]}: {why}; nothing was run")
     # each --set goes to the scenarios that declare it (e.g. ecm_compression
     # to the MTCs, not to the single fiber); a name none declares is a typo
-    angles = [a for a in args.angles.split(",") if a]
+    angles = [a.strip() for a in args.angles.split(",") if a.strip()]
+    for a in angles:
+        try:
+            ok = 0.0 < float(a) < 90.0
+        except ValueError:
+            ok = False
+        if not ok:
+            sys.exit(f"--angles {args.angles}: '{a}' is not a pennation angle in degrees, between 0 and 90 "
+                     "(e.g. --angles 10,20,30,40); nothing was run")
     scenarios = sorted({a[1] for a in ARCHITECTURES} | ({"pennate_mtc.xml"} if angles else set()))
     declared = {sc: scenario_params(sc) for sc in scenarios}
     for name in extra:
@@ -166,6 +217,15 @@ def main():
     myodem = os.path.join(args.build, "bin", "myodem")
     if not os.path.exists(myodem):
         sys.exit(f"{myodem}: not built (run scripts/build.sh)")
+    jobs = make_jobs(args, angles, extra, declared)
+    # every run checked first (`myodem check`, nothing written): a bad
+    # --set value is refused here, not run by run after the folder is made
+    for name, scenario, paper, overrides, fibers in jobs:
+        done = subprocess.run(check_command(myodem, scenario, overrides), stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True)
+        if done.returncode != 0:
+            lines = [l for l in done.stdout.splitlines() if l.strip()]
+            sys.exit(f"{name}: {lines[-1] if lines else 'myodem check failed'}\nnothing was run")
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         sys.exit(f"{args.out}: exists and is not a folder; nothing was run")
     if os.path.exists(args.out) and os.listdir(args.out):
@@ -184,39 +244,10 @@ def main():
     with open(os.path.join(args.out, MARKER), "w") as f:
         json.dump({"script": "max_isometric_force.py", "argv": sys.argv[1:]}, f, indent=1)
 
-    def protocol(scenario):
-        if args.protocol == "relax":
-            timing = dict(RELAX)
-            if args.resolution == "paper" and scenario in MTC_SCENARIOS:
-                timing["contact_skin"] = "3e-4"
-        else:
-            timing = dict(COARSE_TIMING) if args.resolution == "coarse" else dict(PAPER_TIMING)
-        if scenario in ANGLED and args.construction != "default":
-            timing["construction"] = args.construction
-        return timing
-
-    jobs = []
-    for name, scenario, paper, coarse, paper_fibers in ARCHITECTURES:
-        overrides = protocol(scenario)
-        if args.resolution == "coarse":
-            overrides.update(coarse)
-        overrides.update({k: v for k, v in extra.items() if k in declared[scenario]})
-        fibers = int(overrides.get("fibers") or paper_fibers) if scenario != "single_fiber_isometric.xml" else 1
-        if scenario in ANGLED:
-            name += ", " + overrides.get("construction", declared[scenario]["construction"])
-        jobs.append((name, scenario, paper, overrides, fibers))
-    for angle in angles:
-        overrides = protocol("pennate_mtc.xml")
-        if args.resolution == "coarse":
-            overrides.update(PENNATE_COARSE)
-        overrides["angle"] = angle
-        overrides.update({k: v for k, v in extra.items() if k in declared["pennate_mtc.xml"]})
-        fibers = int(overrides.get("fibers", 400))
-        jobs.append((f"pennate, {angle} deg", "pennate_mtc.xml", None, overrides, fibers))
-
     print(f"maximal isometric force, {args.resolution} resolution, {args.protocol} protocol, "
           f"{args.construction} angled MTCs, {len(jobs)} runs, {args.jobs} at a time")
     rows = []
+    width = max(len(job[0]) for job in jobs) + 1
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
         futures = {}
         for k, (name, scenario, paper, overrides, fibers) in enumerate(jobs):
@@ -225,7 +256,7 @@ def main():
         for future in concurrent.futures.as_completed(futures):
             name, scenario, paper, fibers, folder = futures[future]
             force, message, j = future.result()
-            print(f"  {name:26s} {'failed: ' + message if force is None else f'{force:.4g} N'}")
+            print(f"  {name:{width}s} {'failed: ' + message if force is None else f'{force:.4g} N'}")
             if j is None:  # no run folder: no model either
                 rows.append((name, scenario, fibers, None, paper, "", "", float("nan"), folder, None))
             else:
@@ -253,7 +284,7 @@ def main():
                         "" if paper is None else paper, "" if paper is None else f"{paper_ratio:.4f}",
                         "" if paper is None or force is None else f"{dev:+.1f}",
                         "" if over is None or force is None else f"{100.0 * over:.2f}", f"{wall:.2f}",
-                        os.path.relpath(folder, args.out)])
+                        os.path.relpath(folder, args.out) if os.path.isdir(folder) else "(not created)"])
 
     # bar chart: the ratio per architecture, ours beside the paper's
     data = os.path.join(args.out, "max_isometric_force.dat")
@@ -261,7 +292,8 @@ def main():
         f.write("# architecture ours paper\n")
         for name, scenario, fibers, force, paper, *_ in rows:
             paper_fibers = 1 if scenario == "single_fiber_isometric.xml" else 400
-            ours = force / (fibers * FMAX) if force is not None else "NaN"
+            # a failed run: a bar of 0 (with a NaN, gnuplot drops the row and its label)
+            ours = force / (fibers * FMAX) if force is not None else 0
             theirs = paper / (paper_fibers * FMAX) if paper is not None else "NaN"
             # each bar says how many fibers it has: the coarse models are not the paper's 400
             f.write(f"\"{name} ({fibers})\" {ours} {theirs}\n")
@@ -280,7 +312,8 @@ def main():
     with open(script, "w") as f:
         f.write(f"""set terminal pngcairo size 1100,650 enhanced font 'Sans,11'
 set output 'max_isometric_force.png'
-set title "Maximal isometric force per fiber, F_max / (fibers x 0.3 N): myodem ({models}; fibers in brackets)\\nbeside the paper's Figure 8a (400 fibers){label}" noenhanced
+set title "Maximal isometric force per fiber, F_max / (fibers x 0.3 N): myodem ({models}; fibers in brackets)\\nbeside the paper's Figure 8a (400 fibers){label}" noenhanced font ',10'
+set tmargin 5
 set style data histograms
 set style histogram clustered gap 1
 set style fill solid 0.8 border -1
