@@ -73,7 +73,8 @@ def last_snapshot(folder):
     series = sorted(glob.glob(os.path.join(glob.escape(folder), "**", "*.pvd"), recursive=True))
     if not series:
         fail(f"{folder}: no VTK series (*.pvd) in it or below: give a snapshot (.vtp), "
-             "or run the experiment with a VtkWriter")
+             "or run the experiment with a VtkWriter (in the scenarios of xml_scenarios/: --set pictures=1 "
+             "where they have that parameter)")
     if len(series) > 1:
         fail(f"{folder}: several VTK series ({', '.join(os.path.relpath(f, folder) for f in series)}): "
              "give the snapshot (.vtp) to read")
@@ -317,7 +318,7 @@ def main():
                       'title "median of the overstretched springs"')
     if popped < total:
         curves.append('"fiber_strain_profile.csv" using 1:9 skip 1 with linespoints pt 7 ps 0.5 lc rgb "#2c3e50" '
-                      'title "median of the others"')
+                      'title "median of the springs not overstretched"')
     curves.append('0 with lines dt 2 lc rgb "#7f8c8d" notitle')
     title = (args.title or os.path.abspath(path)).replace('"', "'")
     script = os.path.join(out, "fiber_strain_profile.gp")
@@ -338,7 +339,8 @@ set ylabel "overstretched\\n(strain > {lc_ratio:g})"
 set format x ""
 set tmargin 2
 set bmargin 1
-plot "fiber_strain_profile.csv" using 1:3 skip 1 with boxes lc rgb "#c0392b" notitle
+{'' if popped else 'set label 1 "no spring is overstretched" at graph 0.5, 0.5 center front' + chr(10)}plot "fiber_strain_profile.csv" using 1:3 skip 1 with boxes lc rgb "#c0392b" notitle
+unset label 1
 set format x "%g"
 set autoscale y
 set ylabel "fiber spring strain"
