@@ -249,7 +249,7 @@ int main(int argc, char** argv) {
                      describe_name.c_str(), did_you_mean(describe_name, names).c_str());
         return kBadInput;
       }
-      std::fputs(describe_plugin(*d).c_str(), stdout);
+      std::fputs(describe_plugin(*d, quantities_with_defaults(*d, registry)).c_str(), stdout);
       return kOk;
     }
     if (*schema) {

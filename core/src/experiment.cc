@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -518,6 +519,45 @@ struct DeclCollector : Declarations {
   void writes(const std::string& path) override { out.push_back({"output", path, order, line, element}); }
 };
 
+}  // namespace
+
+std::optional<std::vector<std::string>> quantities_with_defaults(const PluginDescriptor& d, PluginRegistry& registry) {
+  try {
+    Reader reader{"", registry, {}, {}, {}, {}};
+    std::map<std::string, ParamValue> values;
+    for (const auto& spec : d.params) {
+      // a required parameter: a stand-in of its type ("<family>" for a
+      // family), which then shows in the names that follow it
+      std::string value = spec.default_value;
+      if (spec.required) {
+        switch (spec.type) {
+          case ParamType::Real:
+          case ParamType::Integer:
+          case ParamType::QuantityName: value = "1"; break;
+          case ParamType::Bool: value = "false"; break;
+          case ParamType::Choice: value = spec.choices.empty() ? "" : spec.choices.front(); break;
+          case ParamType::QuantityList: value = ""; break;
+          case ParamType::Path: value = spec.name; break;
+          default: value = "<" + spec.name + ">"; break;
+        }
+      }
+      values[spec.name] = reader.parse_value(spec, value, 0, d.name, spec.required);
+    }
+    const auto plugin = d.create(Params(d.name, values));
+    if (!plugin) return std::nullopt;
+    std::vector<Declared> declared;
+    DeclCollector collector(declared, 0, 0, d.name);
+    plugin->declare(collector);
+    std::vector<std::string> names;
+    for (const auto& x : declared)
+      if (x.kind == "quantity") names.push_back(x.name);
+    return names;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+namespace {
 // "a, b, fiber_0 ... fiber_399 (400), c": names in order, a run of four or
 // more that differ only by a number counting up from the previous shown
 // as its first and last (the builders' one set per fiber)
@@ -574,7 +614,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                                             const std::map<std::string, std::string>& overrides,
                                             PluginRegistry& registry,
                                             const std::map<std::string, std::string>& options) {
-  Reader reader{file.string(), registry, {}, {}, {}};
+  Reader reader{file.string(), registry, {}, {}, {}, {}};
   std::error_code ec;
   if (fs::is_directory(file, ec)) throw Error(file.string() + ": is a folder, not an experiment file");
   if (!fs::is_regular_file(file, ec)) throw Error(file.string() + ": no such experiment file");

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <utility>
@@ -142,6 +143,13 @@ std::unique_ptr<Experiment> load_experiment(
 // <SweepPlot> (how a sweep tabulates and plots, not what a point computes).
 // Two documents that differ only there give the same points.
 std::string experiment_physics(const std::string& document);
+
+// The quantities a plugin publishes with its parameters' defaults (its
+// declare()), for `myodem describe`: a required parameter stands as
+// "<name>" (a text) or 1 (a number); nullopt when the plugin cannot be
+// made so.
+std::optional<std::vector<std::string>> quantities_with_defaults(const PluginDescriptor& descriptor,
+                                                                 PluginRegistry& registry);
 
 // Where two documents' physics (experiment_physics) first differ, for a
 // message: "<BondSpring> (line 52): attribute 'young_modulus' was '37.44e3',

@@ -113,7 +113,7 @@ void parameter_table(std::ostringstream& out, const std::string& heading, const 
 }
 }  // namespace
 
-std::string describe_plugin(const PluginDescriptor& d) {
+std::string describe_plugin(const PluginDescriptor& d, const std::optional<std::vector<std::string>>& quantities) {
   std::ostringstream out;
   out << d.name << " — " << d.summary << "\n";
   out << "library: " << d.library << "\nphases:";
@@ -123,6 +123,12 @@ std::string describe_plugin(const PluginDescriptor& d) {
   out << "\n\n";
   if (!d.doc.empty()) out << d.doc << "\n\n";
   parameter_table(out, "parameters", d.params);
+  if (quantities) {
+    out << "\npublishes (with the defaults above, <name> for a required one; names may follow the parameters):";
+    if (quantities->empty()) out << " nothing";
+    for (const auto& q : *quantities) out << "\n  " << q;
+    out << "\n";
+  }
   out << "\nand, as every plugin element, if=\"expression\": the element is left out when it is 0 (e.g. "
          "if=\"${pictures}\")\n";
   return out.str();

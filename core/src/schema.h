@@ -1,7 +1,9 @@
 // The XML schema (XSD) of experiment files, generated from the registry.
 #pragma once
 
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "experiment.h"
 #include "registry.h"
@@ -9,7 +11,9 @@
 namespace myodem {
 std::string experiment_schema(const PluginRegistry& registry);
 // `myodem describe NAME`: the parameter table of one plugin.
-std::string describe_plugin(const PluginDescriptor& descriptor);
+// `quantities`: what it publishes with its defaults (quantities_with_defaults)
+std::string describe_plugin(const PluginDescriptor& descriptor,
+                            const std::optional<std::vector<std::string>>& quantities = std::nullopt);
 // `myodem describe Experiment` (or Step, Param, ...): the host's own elements
 std::string describe_host_element(const HostElement& element);
 }  // namespace myodem

@@ -841,8 +841,14 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
   // one ordinary sweep (a curve) per value of `by`, each in its folder;
   // every curve's experiment is checked before anything runs
   std::vector<SweepOptions> curves;
-  std::string by_option = "--by " + by + "=";
-  for (std::size_t k = 0; k < by_values.size(); ++k) by_option += (k ? "," : "") + format_number(by_values[k]);
+  // (appended piece by piece: GCC 12 gives a false -Wrestrict for "," + text)
+  std::string by_option = "--by ";
+  by_option += by;
+  by_option += '=';
+  for (std::size_t k = 0; k < by_values.size(); ++k) {
+    if (k) by_option += ',';
+    by_option += format_number(by_values[k]);
+  }
   for (double b : by_values) {
     SweepOptions c = o;
     c.overrides[by] = format_number(b);

@@ -357,6 +357,14 @@ TEST(Cli, DescribeBondSpring) {
     EXPECT_NE(output.find(spec.name), std::string::npos) << spec.name;
   EXPECT_NE(output.find("default: 1"), std::string::npos) << output;
   EXPECT_NE(output.find("BondSpring.so"), std::string::npos) << output;
+  // what it publishes, its required family standing as <family>
+  EXPECT_NE(output.find("publishes (with the defaults above, <name> for a required one"), std::string::npos) << output;
+  EXPECT_NE(output.find("\n  <family>.elastic_energy\n  <family>.max_strain\n"), std::string::npos) << output;
+  // a plugin's own name parameter in its quantities; a sensor publishes nothing
+  ASSERT_EQ(test::run_myodem("describe IsometricHold", &output), 0) << output;
+  EXPECT_NE(output.find("\n  hold.reaction\n"), std::string::npos) << output;
+  ASSERT_EQ(test::run_myodem("describe ForceSensor", &output), 0) << output;
+  EXPECT_NE(output.find("names may follow the parameters): nothing"), std::string::npos) << output;
 }
 
 // `myodem check` validates like `run` and says what would run: the
