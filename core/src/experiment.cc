@@ -11,6 +11,7 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <functional>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -118,8 +119,20 @@ std::map<std::string, std::string> attributes_by_name(xmlNode* n) {
   return out;
 }
 
+// an element as a reader finds it in the file: its name and the attribute
+// that tells it from its neighbours (the document compared is the reader's
+// reformatted one: its line numbers are not the file's)
 std::string element_of(xmlNode* n) {
-  return "<" + std::string(reinterpret_cast<const char*>(n->name)) + "> (line " + std::to_string(xmlGetLineNo(n)) + ")";
+  std::string out = "<" + std::string(reinterpret_cast<const char*>(n->name));
+  const auto attributes = attributes_by_name(n);
+  for (const char* key : {"label", "name", "family", "set", "file", "moving", "folder"}) {
+    const auto it = attributes.find(key);
+    if (it != attributes.end()) {
+      out += " " + std::string(key) + "=\"" + it->second + "\"";
+      break;
+    }
+  }
+  return out + ">";
 }
 
 xmlNode* next_element(xmlNode* n) {
@@ -283,8 +296,8 @@ struct Reader {
   // --set values ("name=value") of the parameters it used, directly or
   // through other parameters, by (line, attribute)
   mutable std::map<std::pair<int, std::string>, std::vector<std::string>> from_set_of;
-  // the parameters some attribute (or another parameter's value) takes, ${name}
-  mutable std::set<std::string> used;
+  // the <Param> whose attributes (or --set value) are being read
+  std::string defining;
 
   // " (from --set name=value)" for an attribute whose value came from the
   // command line, "" otherwise
@@ -321,7 +334,7 @@ struct Reader {
       const ParamDecl* decl = nullptr;
       for (const auto& p : known)
         if (p.name == name) decl = &p;
-      if (!decl && element == "Param" && param_lines.count(name) && param_lines.at(name) == line)
+      if (!decl && element == "Param" && name == defining)
         fail(line, element, attribute,
              "parameter '" + name + "' cannot take its own value ('${" + name + "}' in its own value): give a "
              "number, or an expression of the parameters declared before it");
@@ -341,7 +354,6 @@ struct Reader {
       // stretch_duration="0.5+0.5", "${stretch_duration}/2" is (0.5+0.5)/2,
       // not 0.5+0.25. A plain number, a whole attribute and a text value
       // ("relax", "single-fiber") go in as they are.
-      used.insert(name);
       const bool whole = open == 0 && close + 1 == text.size();
       out += whole || !is_compound_number(decl->value) ? decl->value : "(" + decl->value + ")";
       auto& from = from_set_of[{line, attribute}];
@@ -610,6 +622,62 @@ struct XmlDoc {
 
 }  // namespace
 
+namespace {
+// the ${name} references of an attribute's text
+std::vector<std::string> references_in(const std::string& text) {
+  std::vector<std::string> out;
+  for (std::size_t open = text.find("${"); open != std::string::npos; open = text.find("${", open + 2)) {
+    const auto close = text.find('}', open);
+    if (close == std::string::npos) break;
+    out.push_back(text.substr(open + 2, close - open - 2));
+  }
+  return out;
+}
+
+// The parameters the experiment's physics takes: those an attribute of an
+// element other than <Param> and the sweep's table and plots takes, and
+// those their values take in turn (the value the command line gives a
+// parameter, not the file's, when it gives one)
+std::set<std::string> used_parameters(const fs::path& file, const std::map<std::string, std::string>& overrides) {
+  std::set<std::string> used;
+  xmlDocPtr doc = xmlReadFile(file.c_str(), nullptr, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+  if (!doc) return used;
+  std::map<std::string, std::vector<std::string>> takes;  // a parameter's value's references
+  std::vector<std::string> direct;
+  std::function<void(xmlNode*)> walk = [&](xmlNode* n) {
+    for (; n; n = n->next) {
+      if (n->type != XML_ELEMENT_NODE) continue;
+      const std::string element = reinterpret_cast<const char*>(n->name);
+      if (element == "SweepTable" || element == "SweepPlot") continue;  // presentation
+      const auto attributes = attributes_by_name(n);
+      if (element == "Param") {
+        const auto name = attributes.find("name");
+        const auto value = attributes.find("value");
+        if (name != attributes.end()) {
+          const auto set = overrides.find(name->second);
+          takes[name->second] = references_in(set != overrides.end() ? set->second
+                                              : value != attributes.end() ? value->second : std::string());
+        }
+      } else {
+        for (const auto& [attribute, text] : attributes)
+          for (auto& r : references_in(text)) direct.push_back(std::move(r));
+      }
+      walk(n->children);
+    }
+  };
+  walk(xmlDocGetRootElement(doc));
+  xmlFreeDoc(doc);
+  while (!direct.empty()) {
+    const std::string name = direct.back();
+    direct.pop_back();
+    if (!used.insert(name).second) continue;
+    const auto it = takes.find(name);
+    if (it != takes.end()) direct.insert(direct.end(), it->second.begin(), it->second.end());
+  }
+  return used;
+}
+}  // namespace
+
 std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                                             const std::map<std::string, std::string>& overrides,
                                             PluginRegistry& registry,
@@ -663,6 +731,11 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       }
   for (xmlNode* n : children) {
     if (node_name(n) != "Param") continue;
+    {
+      xmlChar* own = xmlGetProp(n, BAD_CAST "name");
+      reader.defining = own ? reinterpret_cast<const char*>(own) : "";
+      xmlFree(own);
+    }
     auto values = reader.read_attributes(n, param_el->attributes, reader.params);
     ParamDecl decl{values["name"].text, values["value"].text, values["unit"].text, values["doc"].text,
                    static_cast<int>(xmlGetLineNo(n)), false, {}};
@@ -696,8 +769,10 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       decl.overridden = true;
       // how the command line gave it: "--set name=value", or as the caller
       // names it (a sweep's point: "--vary name=... (the point name=value)")
-      decl.from_set = {options.count(decl.name) ? options.at(decl.name) + " (the point " + decl.name + "=" +
-                                                      it->second + ")"
+      decl.from_set = {options.count(decl.name) ? options.at(decl.name) +
+                                                      (options.at(decl.name).rfind("--by", 0) == 0 ? " (the curve "
+                                                                                                   : " (the point ") +
+                                                      decl.name + "=" + it->second + ")"
                                                 : "--set " + decl.name + "=" + it->second};
       set_attribute_text(n, "value", decl.value);
     } else {
@@ -984,10 +1059,13 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
         if (!step.auto_time_step) {
           step.time_step = number_of("time_step", ts);
           if (!(step.time_step > 0)) reader.fail(line, "Step", "time_step", "must be > 0 or 'auto', got '" + ts + "'");
-          if (!(step.duration / step.time_step <= 1e12))
-            reader.fail(line, "Step", "time_step",
-                        "'" + ts + "' s gives more than 1e12 time steps in the step's " + format_number(step.duration) +
-                            " s");
+          if (!(step.duration / step.time_step <= 1e12)) {
+            const std::string why = "'" + ts + "' s gives more than 1e12 time steps in the " +
+                                    format_number(step.duration) + " s of step '" + step.label + "'";
+            // the Experiment's time_step where the Step takes it from there
+            if (v["time_step"].given) reader.fail(line, "Step", "time_step", why);
+            reader.fail(root_line, "Experiment", "time_step", why);
+          }
         }
         step.safety_factor = v["safety_factor"].given ? number_of("safety_factor", v["safety_factor"].text) : default_safety;
         if (!(step.safety_factor > 0 && step.safety_factor <= 1))
@@ -1215,7 +1293,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   xmlDocDumpFormatMemoryEnc(xml.doc, &buffer, &size, "UTF-8", 1);
   experiment->document_as_run.assign(reinterpret_cast<const char*>(buffer), size);
   xmlFree(buffer);
-  experiment->used_params = reader.used;
+  experiment->used_params = used_parameters(file, overrides);
   return experiment;
 }
 

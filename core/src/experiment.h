@@ -152,8 +152,8 @@ std::optional<std::vector<std::string>> quantities_with_defaults(const PluginDes
                                                                  PluginRegistry& registry);
 
 // Where two documents' physics (experiment_physics) first differ, for a
-// message: "<BondSpring> (line 52): attribute 'young_modulus' was '37.44e3',
-// is '40e3'" (the line of the `now` document); "" if they do not.
+// message: "<BondSpring family="fiber">: attribute 'young_modulus' was
+// '37.44e3', is '40e3'"; "" if they do not.
 std::string experiment_difference(const std::string& was, const std::string& now);
 
 // Parses "name=value" (for --set). Throws Error.

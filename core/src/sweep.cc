@@ -140,7 +140,7 @@ pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, cons
   // in attempts/<point>-<n>/ (nothing it wrote is lost), and the run needs
   // no --force
   std::error_code ec;
-  if (fs::exists(dir, ec)) {
+  if (fs::exists(dir, ec) || fs::exists(log, ec)) {  // (a run refused before its folder leaves a log only)
     const fs::path attempts = dir.parent_path().parent_path() / "attempts";
     fs::create_directories(attempts, ec);
     fs::path kept;
@@ -148,7 +148,8 @@ pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, cons
       kept = attempts / (dir.filename().string() + "-" + std::to_string(n));
       if (!fs::exists(kept, ec)) break;
     }
-    fs::rename(dir, kept, ec);
+    if (fs::exists(dir, ec)) fs::rename(dir, kept, ec);
+    else fs::create_directories(kept, ec);
     if (ec) throw Error(dir.string() + ": cannot keep an earlier attempt in " + kept.string() + ": " + ec.message());
     if (fs::exists(log, ec)) fs::rename(log, kept / "sweep.log", ec);
   }
@@ -206,14 +207,18 @@ struct SweepPlan {
 // so that the same sweep started twice (two cluster jobs, two terminals)
 // does not run each point twice into one folder; the file is removed when
 // the sweep ends.
-std::shared_ptr<void> lock_folder(const fs::path& folder) {
+// (`busy`: what to say when another process holds the lock)
+std::shared_ptr<void> lock_folder(const fs::path& folder,
+                                  const std::string& busy = "another myodem sweep is running in this folder (it holds "
+                                                            "sweep.lock); nothing was touched") {
   const fs::path file = folder / "sweep.lock";
   const int fd = open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd < 0) throw Error(file.string() + ": cannot create: " + std::strerror(errno));
   if (flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int why = errno;
     close(fd);
-    throw Error(folder.string() + ": another myodem sweep is running in this folder (it holds sweep.lock); "
-                "nothing was touched");
+    if (why == EWOULDBLOCK) throw Error(folder.string() + ": " + busy);
+    throw Error(file.string() + ": cannot lock: " + std::strerror(why));
   }
   return std::shared_ptr<void>(new int(fd), [file](void* p) {
     const int held = *static_cast<int*>(p);
@@ -317,9 +322,16 @@ bool manifest_matches(const fs::path& file, const nlohmann::ordered_json& wanted
 // A swept parameter that no attribute takes: every point would be the same
 std::string unused_parameter_message(const fs::path& file, const std::string& option, const std::string& name) {
   return file.string() + ": " + option + " " + name + ": no attribute takes ${" + name +
-         "} (nor another parameter's value): every point would run the same model; use the parameter in the "
-         "attribute it is meant to change (e.g. strain=\"${" + name + "}\")";
+         "}, directly or through a parameter it takes (the sweep's table and plots aside; a parameter given by "
+         "--set takes the --set value, not the file's): every point would run the same model; use the parameter "
+         "in the attribute it is meant to change (e.g. strain=\"${" + name + "}\")";
 }
+
+// --table-only: not while the sweep runs (its points are not all there
+// yet, and it writes the table itself when it ends)
+const char* const kStillRunning =
+    "its sweep is still running (it holds sweep.lock); nothing was touched. It writes its table and plots when it "
+    "ends; --table-only is for a sweep that has stopped";
 
 // With check_only, refuses what prepare_sweep would refuse (the experiment
 // at its first and last values, --continuation, a folder holding something
@@ -382,7 +394,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
     if (!manifest_matches(manifest, wanted, &difference))
       throw Error(result.folder.string() + ": holds another sweep (" + difference +
                   "); nothing was touched. Use --out for a new folder, or --force to start this one again "
-                  "(which deletes its points)");
+                  "(which deletes its points and their earlier attempts)");
   } else if (fs::exists(result.folder, ec) && !fs::is_empty(result.folder, ec)) {
     // a family of curves' folder (family.json) is not replaced by a sweep's --force either
     if (fs::exists(result.folder / "family.json", ec))
@@ -439,7 +451,8 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
       plan.ended[k] = 1;
     } else {
       plan.todo.push_back(k);
-      if (fs::exists(dir, ec)) ++plan.again;
+      if (fs::exists(dir, ec) || fs::exists(result.folder / "logs" / (point_name(o.variable, o.values[k]) + ".log"), ec))
+        ++plan.again;
       // a state left by an earlier, unfinished attempt is not this run's
       if (!o.continuation.empty()) fs::remove(state_file_of(dir, o.continuation), ec);
     }
@@ -454,9 +467,9 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
   std::printf("sweep %s over %s: %d points (%d already done), %d at a time, in %s\n", experiment->name.c_str(),
               o.variable.c_str(), result.points, result.skipped, jobs_of(o), result.folder.string().c_str());
   if (plan.again > 0)
-    std::printf("%d point%s not completed before run%s again; %s earlier attempt%s and log%s kept in %s\n",
-                plan.again, plan.again == 1 ? "" : "s", plan.again == 1 ? "s" : "", plan.again == 1 ? "its" : "their",
-                plan.again == 1 ? "" : "s", plan.again == 1 ? "" : "s", (result.folder / "attempts").string().c_str());
+    std::printf("%d point%s that did not complete run%s again; %s earlier attempt%s kept in %s\n", plan.again,
+                plan.again == 1 ? "" : "s", plan.again == 1 ? "s" : "", plan.again == 1 ? "its" : "their",
+                plan.again == 1 ? "" : "s", (result.folder / "attempts").string().c_str());
   std::fflush(stdout);
   return plan;
 }
@@ -687,15 +700,17 @@ CollectedTable collect_table(const SweepOptions& o, PluginRegistry& registry, Sw
     vars[o.variable] = v;
     for (const auto& col : columns) {
       double value = NAN;
-      if (!col.quantity.empty() && !col.unit.empty() && j.is_object() && j.contains("quantity_units") &&
+      if (!col.quantity.empty() && j.is_object() && j.contains("quantity_units") &&
           j["quantity_units"].is_object() && j["quantity_units"].contains(col.quantity) &&
           j["quantity_units"][col.quantity].is_string()) {
         const std::string unit = j["quantity_units"][col.quantity].get<std::string>();
-        if (unit != col.unit && unit_warned.insert(col.name).second)
+        // a column without unit is labelled [1]
+        if (unit != (col.unit.empty() ? "1" : col.unit) && unit_warned.insert(col.name).second)
           std::fprintf(stderr,
                        "warning: %s:%d: <Column name=\"%s\">: unit '%s', but quantity '%s' is in '%s' (the points' "
                        "run.json): the column holds its values in %s; give unit=\"%s\"\n",
-                       o.experiment_file.string().c_str(), col.line, col.name.c_str(), col.unit.c_str(),
+                       o.experiment_file.string().c_str(), col.line, col.name.c_str(),
+                       col.unit.empty() ? "1 (none given)" : col.unit.c_str(),
                        col.quantity.c_str(), unit.c_str(), unit.c_str(), unit.c_str());
       }
       if (!col.quantity.empty()) {
@@ -809,14 +824,7 @@ SweepResult tabulate(const SweepOptions& o, PluginRegistry& registry, bool check
   std::shared_ptr<void> lock;
   if (check_folder) {
     check_tabulated(result.folder, o);
-    // --table-only: not while the sweep runs (its points are not all
-    // there yet, and it writes the table itself when it ends)
-    try {
-      lock = lock_folder(result.folder);
-    } catch (const Error&) {
-      throw Error(result.folder.string() + ": its sweep is still running (it holds sweep.lock); nothing was touched. "
-                  "It writes its table and plots when it ends; --table-only is for a sweep that has stopped");
-    }
+    lock = lock_folder(result.folder, kStillRunning);
   }
   return write_table_and_plots(o, t, result);
 }
@@ -884,8 +892,12 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
     }
   }
   // and every curve's folder, before any folder is made or any table written
+  std::vector<std::shared_ptr<void>> table_locks;
   if (table_only)
-    for (const SweepOptions& c : curves) check_tabulated(c.out, c);
+    for (const SweepOptions& c : curves) {
+      check_tabulated(c.out, c);
+      table_locks.push_back(lock_folder(c.out, kStillRunning));
+    }
   else if (!o.force)
     for (const SweepOptions& c : curves) prepare_sweep(c, registry, "", true);
   std::shared_ptr<void> family_lock;

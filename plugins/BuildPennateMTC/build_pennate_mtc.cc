@@ -87,7 +87,7 @@ class BuildPennateMTC final : public myodem::Plugin {
     } catch (const pennate::LayoutError& e) {
       throw myodem::ParamError(e.param(), e.what());
     } catch (const std::exception& e) {
-      throw myodem::Error(std::string("BuildPennateMTC: ") + e.what());
+      throw myodem::Error(std::string("the layout failed: ") + e.what());
     }
     Model& model = ctx.model;
     const std::uint8_t materials[3] = {model.material("muscle", densities_.muscle),

@@ -316,7 +316,7 @@ TEST(Sweep, AFamilyRefusesBadParametersBeforeAnyFolder) {
   EXPECT_NE(out.find("--vary strain=0,0.1,0: the value 0 is given twice (values 1 and 3)"), std::string::npos) << out;
   // a value out of a plugin's range is named as --by's
   EXPECT_EQ(run_myodem(base + " --by alpha_max=0.5,3", &out), 2);
-  EXPECT_NE(out.find("got 3 (from --by alpha_max=0.5,3 (the point alpha_max=3))"), std::string::npos) << out;
+  EXPECT_NE(out.find("got 3 (from --by alpha_max=0.5,3 (the curve alpha_max=3))"), std::string::npos) << out;
   // none of the refusals above made the folder they name
   EXPECT_FALSE(fs::exists(dir / "f"));
   // a swept name the experiment does not declare is named as --vary's; the
@@ -551,12 +551,23 @@ TEST(Sweep, AnEditedExperimentDoesNotResumeItsOldPoints) {
   const std::string before = test::read_text(dir / "s" / "table.csv");
   EXPECT_EQ(run_myodem(args, &out), 2) << out;
   EXPECT_NE(out.find("was run from another version of"), std::string::npos) << out;
-  // it says where: the element, its line in the file, the attribute and both values
-  const int fmax_line = 1 + static_cast<int>(std::count(xml.begin(), xml.begin() + static_cast<long>(at), '\n'));
-  EXPECT_NE(out.find("first at <Param> (line " + std::to_string(fmax_line) + "): attribute 'value' was '0.3', is "
-                     "'0.6'"),
-            std::string::npos)
+  // it says where: the element, the attribute and both values
+  EXPECT_NE(out.find("first at <Param name=\"fmax\">: attribute 'value' was '0.3', is '0.6'"), std::string::npos)
       << out;
+  // an element after blank lines and multi-line elements, told by its key attribute
+  {
+    std::string stiffer = xml;
+    const std::string tendon = "<BondSpring family=\"tendon\" young_modulus=\"800e6\"";
+    ASSERT_NE(stiffer.find(tendon), std::string::npos);
+    stiffer.replace(stiffer.find(tendon), tendon.size(), "<BondSpring family=\"tendon\" young_modulus=\"900e6\"");
+    test::write_text(file, stiffer);
+    EXPECT_EQ(run_myodem(args, &out), 2) << out;
+    EXPECT_NE(out.find("first at <BondSpring family=\"tendon\">: attribute 'young_modulus' was '800e6', is "
+                       "'900e6'"),
+              std::string::npos)
+        << out;
+    test::write_text(file, edited);
+  }
   EXPECT_FALSE(fs::exists(dir / "s" / "points" / "strain=0.1"));
   EXPECT_EQ(test::read_text(dir / "s" / "table.csv"), before);
   EXPECT_EQ(run_myodem(args + " --table-only", &out), 1) << out;  // one point missing
@@ -665,6 +676,37 @@ TEST(Sweep, ASecondSweepIntoARunningOnesFolderIsRefused) {
   EXPECT_FALSE(fs::exists(dir / "s" / "sweep.lock"));  // removed when the first ended
 }
 
+// A family's tables are not rebuilt under it while it runs, and a lock that
+// cannot be taken for another reason says so (not "still running")
+TEST(Sweep, TableOnlyRefusesARunningFamilyAndSaysWhyALockFails) {
+  TempDir dir("locked_family");
+  const std::string exe = "'" + std::string(MYODEM_TEST_EXECUTABLE) + "' ";
+  const std::string args = "sweep " + kFiber + " --vary strain=0,0.1 --by alpha_max=0.5,1 --set ramp_duration=30 -j 2 "
+                           "--out '" + (dir / "f").string() + "'";
+  const std::string script = exe + args + " > '" + (dir / "first.log").string() + "' 2>&1 & p=$!; sleep 2; " + exe +
+                             args + " --table-only > '" + (dir / "table.log").string() + "' 2>&1; echo $? > '" +
+                             (dir / "table.rc").string() + "'; kill -TERM $p; wait $p";
+  test::write_text(dir / "family.sh", script + "\n");
+  ASSERT_EQ(std::system(("sh '" + (dir / "family.sh").string() + "'").c_str()) >> 8, 128 + 15)
+      << test::read_text(dir / "first.log");
+  EXPECT_EQ(test::read_text(dir / "table.rc"), "2\n") << test::read_text(dir / "table.log");
+  EXPECT_NE(test::read_text(dir / "table.log").find("its sweep is still running (it holds sweep.lock)"),
+            std::string::npos)
+      << test::read_text(dir / "table.log");
+  // a sweep.lock that is a folder: not a running sweep
+  TempDir other("lock_folder");
+  std::string out;
+  ASSERT_EQ(sweep_two_points(test::scenario("single_fiber_isometric.xml"), other / "s", &out), 0) << out;
+  fs::create_directory(other / "s" / "sweep.lock");
+  EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (other / "s").string() +
+                           "' --table-only",
+                       &out),
+            2)
+      << out;
+  EXPECT_EQ(out.find("still running"), std::string::npos) << out;
+  EXPECT_NE(out.find("sweep.lock: cannot"), std::string::npos) << out;
+}
+
 TEST(Sweep, TheSweptParameterNeedsNoUsableDefault) {
   // the sweep reads the experiment at its values, not at the default
   TempDir dir("no_default");
@@ -767,8 +809,7 @@ TEST(Sweep, AFailedPointRunAgainKeepsItsEarlierAttempt) {
   EXPECT_FALSE(fs::exists(s / "attempts")) << "nothing to keep after a first run";
   for (int attempt = 1; attempt <= 2; ++attempt) {
     EXPECT_EQ(sweep_two_points(fiber, s, &out), 1) << out;
-    EXPECT_NE(out.find("1 point not completed before runs again; its earlier attempt and log kept in"),
-              std::string::npos)
+    EXPECT_NE(out.find("1 point that did not complete runs again; its earlier attempt kept in"), std::string::npos)
         << out;
     const fs::path kept = s / "attempts" / ("strain=0.1-" + std::to_string(attempt));
     ASSERT_TRUE(fs::is_regular_file(kept / "run.json")) << out;
@@ -801,10 +842,39 @@ TEST(Sweep, AParameterNoAttributeTakesIsRefused) {
                        &out),
             2)
       << out;
-  EXPECT_NE(out.find("--vary strain: no attribute takes ${strain} (nor another parameter's value): every point "
-                     "would run the same model"),
+  EXPECT_NE(out.find("--vary strain: no attribute takes ${strain}, directly or through a parameter it takes"),
             std::string::npos)
       << out;
+  // a parameter only an unused parameter takes, or only the file's value of
+  // one the command line sets, is not taken either
+  {
+    std::string chain = test::read_text(test::scenario("single_fiber_isometric.xml"));
+    const std::string first_param = "<Param name=\"strain\"";
+    ASSERT_NE(chain.find(first_param), std::string::npos);
+    chain.insert(chain.find(first_param), "<Param name=\"k\" value=\"1\" unit=\"1\"/>\n  <Param name=\"twice\" value=\"2*${k}\" unit=\"1\"/>\n  ");
+    test::write_text(dir / "chain.xml", chain);
+    EXPECT_EQ(run_myodem("sweep '" + (dir / "chain.xml").string() + "' --vary k=1,2" + kRelax + " --out '" +
+                             (dir / "c").string() + "'",
+                         &out),
+              2)
+        << out;
+    EXPECT_NE(out.find("--vary k: no attribute takes ${k}"), std::string::npos) << out;
+    std::string based = chain;
+    based.replace(based.find("<Param name=\"strain\" value=\"0.1\""), std::string("<Param name=\"strain\" value=\"0.1\"").size(),
+                  "<Param name=\"strain\" value=\"${k}\"");
+    test::write_text(dir / "based.xml", based);
+    EXPECT_EQ(run_myodem("sweep '" + (dir / "based.xml").string() + "' --vary k=0,0.1" + kRelax + " --out '" +
+                             (dir / "b").string() + "'",
+                         &out),
+              0)
+        << out;  // strain takes k
+    EXPECT_EQ(run_myodem("sweep '" + (dir / "based.xml").string() + "' --vary k=0,0.1 --set strain=0.05" + kRelax +
+                             " --out '" + (dir / "b2").string() + "'",
+                         &out),
+              2)
+        << out;  // but not when --set gives strain its own value
+    EXPECT_NE(out.find("--vary k: no attribute takes ${k}"), std::string::npos) << out;
+  }
   EXPECT_EQ(run_myodem("sweep " + kFiber + " --vary alpha_max=0.5,1 --by strain=0,0.1" +
                            kRelax + " --out '" + (dir / "f").string() + "'",
                        &out),

@@ -400,6 +400,12 @@ TEST(XmlErrors, ASelfReferenceAndANumberWithAUnitSaySo) {
   std::string own = xml;
   own.replace(own.find("value=\"37.44e3\""), 15, "value=\"${modulus}\"");
   expect_input_error(own, {2, "Param", "value", {"cannot take its own value"}});
+  // two <Param>s on one line: a later one is "declared later", not itself
+  std::string same_line = xml;
+  same_line.replace(same_line.find("<Param name=\"modulus\" value=\"37.44e3\" unit=\"Pa\"/>"),
+                    std::string("<Param name=\"modulus\" value=\"37.44e3\" unit=\"Pa\"/>").size(),
+                    "<Param name=\"early\" value=\"${modulus}\"/><Param name=\"modulus\" value=\"37.44e3\" unit=\"Pa\"/>");
+  expect_input_error(same_line, {2, "Param", "value", {"parameter '${modulus}' is declared later, at line 2"}});
   for (const std::string with_unit : {"37.44kPa", "37440Pa"})  // (the run command line is not quoted)
     expect_input_error(xml, {6, "BondSpring", "young_modulus", {"values are plain numbers in the attribute's unit"}},
                        {{"modulus", with_unit}});
