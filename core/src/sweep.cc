@@ -201,6 +201,9 @@ struct SweepPlan {
   std::size_t none() const { return o->values.size(); }
   int again = 0;  // points to run again, their earlier attempt kept in attempts/
   fs::path point_dir(std::size_t k) const { return result.folder / "points" / point_name(o->variable, o->values[k]); }
+  fs::path log_file(std::size_t k) const {
+    return result.folder / "logs" / (point_name(o->variable, o->values[k]) + ".log");
+  }
 };
 
 // An exclusive lock on <folder>/sweep.lock for as long as the result lives,
@@ -451,8 +454,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
       plan.ended[k] = 1;
     } else {
       plan.todo.push_back(k);
-      if (fs::exists(dir, ec) || fs::exists(result.folder / "logs" / (point_name(o.variable, o.values[k]) + ".log"), ec))
-        ++plan.again;
+      if (fs::exists(dir, ec) || fs::exists(plan.log_file(k), ec)) ++plan.again;
       // a state left by an earlier, unfinished attempt is not this run's
       if (!o.continuation.empty()) fs::remove(state_file_of(dir, o.continuation), ec);
     }
@@ -515,7 +517,7 @@ void run_points(std::vector<SweepPlan>& plans, int jobs, bool terminal) {
     std::fflush(stdout);
   };
   auto name_of = [&](const Task& t) { return point_name(plans[t.plan].o->variable, plans[t.plan].o->values[t.point]); };
-  auto log_of = [&](const Task& t) { return plans[t.plan].result.folder / "logs" / (name_of(t) + ".log"); };
+  auto log_of = [&](const Task& t) { return plans[t.plan].log_file(t.point); };
   auto fail_point = [&](const Task& t, const std::string& why) {
     SweepPlan& plan = plans[t.plan];
     ++plan.result.failed;
