@@ -84,26 +84,33 @@ void strip_presentation(xmlNode* node) {
     c = next;
   }
 }
+
+struct FreeDoc {
+  void operator()(xmlDoc* doc) const { xmlFreeDoc(doc); }
+};
+using DocPtr = std::unique_ptr<xmlDoc, FreeDoc>;
+
+// A document as run, read without what does not decide its results
+// (strip_presentation); null if it is not XML or has no root element
+DocPtr physics_document(const std::string& text) {
+  DocPtr doc(xmlReadMemory(text.data(), static_cast<int>(text.size()), "experiment.xml", nullptr,
+                           XML_PARSE_NONET | XML_PARSE_NOBLANKS | XML_PARSE_NOERROR | XML_PARSE_NOWARNING));
+  if (!doc || !xmlDocGetRootElement(doc.get())) return nullptr;
+  strip_presentation(xmlDocGetRootElement(doc.get()));
+  return doc;
+}
 }  // namespace
 
 std::string experiment_physics(const std::string& document) {
-  xmlDocPtr doc = xmlReadMemory(document.data(), static_cast<int>(document.size()), "experiment.xml", nullptr,
-                                XML_PARSE_NONET | XML_PARSE_NOBLANKS | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+  const DocPtr doc = physics_document(document);
   if (!doc) return document;  // not XML: compared as it is
-  xmlNode* root = xmlDocGetRootElement(doc);
-  if (!root) {
-    xmlFreeDoc(doc);
-    return document;
-  }
-  strip_presentation(root);
   // the root element only: comments before and after it (a file's header)
   // are not the experiment either
   xmlBufferPtr buffer = xmlBufferCreate();
-  xmlNodeDump(buffer, doc, root, 0, 0);
+  xmlNodeDump(buffer, doc.get(), xmlDocGetRootElement(doc.get()), 0, 0);
   std::string out(reinterpret_cast<const char*>(xmlBufferContent(buffer)),
                   static_cast<std::size_t>(xmlBufferLength(buffer)));
   xmlBufferFree(buffer);
-  xmlFreeDoc(doc);
   return out;
 }
 
@@ -167,19 +174,8 @@ std::string first_difference(xmlNode* was, xmlNode* now) {
 }  // namespace
 
 std::string experiment_difference(const std::string& was, const std::string& now) {
-  auto read = [](const std::string& text) {
-    xmlDocPtr doc = xmlReadMemory(text.data(), static_cast<int>(text.size()), "experiment.xml", nullptr,
-                                  XML_PARSE_NONET | XML_PARSE_NOBLANKS | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
-    if (doc && xmlDocGetRootElement(doc)) strip_presentation(xmlDocGetRootElement(doc));
-    return doc;
-  };
-  xmlDocPtr a = read(was), b = read(now);
-  std::string out;
-  if (a && b && xmlDocGetRootElement(a) && xmlDocGetRootElement(b))
-    out = first_difference(xmlDocGetRootElement(a), xmlDocGetRootElement(b));
-  if (a) xmlFreeDoc(a);
-  if (b) xmlFreeDoc(b);
-  return out;
+  const DocPtr a = physics_document(was), b = physics_document(now);
+  return a && b ? first_difference(xmlDocGetRootElement(a.get()), xmlDocGetRootElement(b.get())) : std::string();
 }
 
 std::pair<std::string, std::string> parse_assignment(const std::string& text) {
@@ -613,13 +609,6 @@ void capture_xml_error(void* user, const xmlError* error) {
   }
 }
 
-struct XmlDoc {
-  xmlDocPtr doc = nullptr;
-  ~XmlDoc() {
-    if (doc) xmlFreeDoc(doc);
-  }
-};
-
 }  // namespace
 
 namespace {
@@ -640,7 +629,7 @@ std::vector<std::string> references_in(const std::string& text) {
 // parameter, not the file's, when it gives one)
 std::set<std::string> used_parameters(const fs::path& file, const std::map<std::string, std::string>& overrides) {
   std::set<std::string> used;
-  xmlDocPtr doc = xmlReadFile(file.c_str(), nullptr, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+  const DocPtr doc(xmlReadFile(file.c_str(), nullptr, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING));
   if (!doc) return used;
   std::map<std::string, std::vector<std::string>> takes;  // a parameter's value's references
   std::vector<std::string> direct;
@@ -665,8 +654,7 @@ std::set<std::string> used_parameters(const fs::path& file, const std::map<std::
       walk(n->children);
     }
   };
-  walk(xmlDocGetRootElement(doc));
-  xmlFreeDoc(doc);
+  walk(xmlDocGetRootElement(doc.get()));
   while (!direct.empty()) {
     const std::string name = direct.back();
     direct.pop_back();
@@ -691,13 +679,12 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   // parse: no network, no entity substitution, no DTD loading
   std::pair<int, std::string> first_error{0, ""};
   xmlSetStructuredErrorFunc(&first_error, reinterpret_cast<xmlStructuredErrorFunc>(capture_xml_error));
-  XmlDoc xml;
-  xml.doc = xmlReadFile(file.c_str(), nullptr, XML_PARSE_NONET | XML_PARSE_NOBLANKS);
+  const DocPtr doc(xmlReadFile(file.c_str(), nullptr, XML_PARSE_NONET | XML_PARSE_NOBLANKS));
   xmlSetStructuredErrorFunc(nullptr, nullptr);
-  if (!xml.doc || !first_error.second.empty())
+  if (!doc || !first_error.second.empty())
     reader.fail(first_error.first, "", "", "not well-formed XML: " +
                 (first_error.second.empty() ? std::string("cannot parse") : first_error.second));
-  if (xml.doc->intSubset || xml.doc->extSubset) {
+  if (doc->intSubset || doc->extSubset) {
     // libxml2 keeps no line for the DTD: find it in the text
     std::ifstream in(file);
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -705,7 +692,7 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     const int line = at == std::string::npos ? 1 : 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
     reader.fail(line, "", "", "a DOCTYPE is not allowed in an experiment file (no DTDs, no entities)");
   }
-  xmlNode* root = xmlDocGetRootElement(xml.doc);
+  xmlNode* root = xmlDocGetRootElement(doc.get());
   if (!root || node_name(root) != "Experiment")
     reader.fail(root ? xmlGetLineNo(root) : 1, root ? node_name(root) : "", "",
                 "the root element must be <Experiment>");
@@ -1284,13 +1271,13 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   // the document as run: without the elements left out
   for (xmlNode* n : left_out) {
     const std::string note = " <" + node_name(n) + "> (line " + std::to_string(xmlGetLineNo(n)) + ") left out: if=0 ";
-    xmlNode* comment = xmlNewDocComment(xml.doc, BAD_CAST note.c_str());
+    xmlNode* comment = xmlNewDocComment(doc.get(), BAD_CAST note.c_str());
     xmlReplaceNode(n, comment);
     xmlFreeNode(n);
   }
   xmlChar* buffer = nullptr;
   int size = 0;
-  xmlDocDumpFormatMemoryEnc(xml.doc, &buffer, &size, "UTF-8", 1);
+  xmlDocDumpFormatMemoryEnc(doc.get(), &buffer, &size, "UTF-8", 1);
   experiment->document_as_run.assign(reinterpret_cast<const char*>(buffer), size);
   xmlFree(buffer);
   experiment->used_params = used_parameters(file, overrides);
