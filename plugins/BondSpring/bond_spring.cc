@@ -250,11 +250,15 @@ class BondSpring final : public myodem::Plugin {
 
   void add_stiffness(const Model&,
                      std::span<double> k_per_element) const override {
-    // tension stiffness on both ends (the compression branch is softer)
+    // the steeper branch on both ends: the tension stiffness, or the
+    // compression one where compression_ratio > 1 (the ECM's stiffened
+    // compressive branch, 10 x in the MTC scenarios), so that the stable
+    // time step and mass scaling hold for a compressed spring too
     const SpringBonds& b = *bonds_;
+    const double steeper = std::max(1.0, b.compression_ratio);
     for (std::size_t i = 0; i < b.size(); ++i) {
-      k_per_element[b.first[i]] += b.stiffness[i];
-      k_per_element[b.second[i]] += b.stiffness[i];
+      k_per_element[b.first[i]] += steeper * b.stiffness[i];
+      k_per_element[b.second[i]] += steeper * b.stiffness[i];
     }
   }
 

@@ -510,6 +510,72 @@ TEST(BondSpringPlugin, OneBondFollowsTheClosedForms) {
   }
 }
 
+// The stable time step and mass scaling bound each element by its springs'
+// steeper branch: with compression_ratio > 1 (the MTCs' ECM, 10) the
+// compressive one. Before, the tension stiffness alone was counted, so a
+// mass-scaled model whose ECM springs were compressed ran at up to sqrt(10)
+// times its stable step (the 400-fiber pennate MTC at -10% strain, masses
+// scaled to 1e-5 s, ran away within 0.011 s).
+TEST(BondSpringPlugin, TheStableStepCountsTheStifferCompressiveBranch) {
+  test::TempDir dir{"stiffer_compression"};
+  // three elements in a row, the two ends held: the middle one is free,
+  // between the two springs
+  const std::string xml = R"(<?xml version="1.0"?>
+<Experiment format="1" name="stiffer_compression" out_dir="runs" mass_scaling="${mass_scaling}">
+  <Param name="ratio" value="10" unit="1" doc="compression / tension stiffness"/>
+  <Param name="mass_scaling" value="0" unit="s" doc="mass scaling time step"/>
+  <Step label="build">
+    <BuildLattice nx="1" ny="1" nz="3" spacing="1e-3" density="1000"/>
+  </Step>
+  <BondSpring family="lattice" young_modulus="2e6" compression_ratio="${ratio}"/>
+  <IsometricHold fixed="bottom" moving="top" strain="-0.01" stretch_duration="1e-4"/>
+  <Step label="push" duration="2e-4" time_step="auto" safety_factor="0.5"/>
+</Experiment>
+)";
+  test::write_text(dir / "stiffer_compression.xml", xml);
+  // the free element and the stiffness of one spring's steeper branch
+  auto middle = [](const Model& model, double ratio, Index& free, double& steeper) {
+    const BondFamily& family = model.find_bond_family("lattice");
+    ASSERT_EQ(family.size(), 2u);
+    const State& s = model.state();
+    // the element both springs share (the hold's marks are gone after the run)
+    free = family.first[0] == family.first[1] || family.first[0] == family.second[1] ? family.first[0]
+                                                                                      : family.second[0];
+    ASSERT_TRUE(free == family.first[1] || free == family.second[1]);
+    const double r = s.radius[free];
+    steeper = std::max(1.0, ratio) * 2e6 * M_PI * r * r / family.rest_length[0];
+  };
+  for (double ratio : {0.25, 10.0}) {
+    SCOPED_TRACE(ratio);
+    auto run = test::run_experiment(dir / "stiffer_compression.xml", {{"ratio", std::to_string(ratio)}},
+                                    dir / ("ratio_" + std::to_string(ratio)));
+    ASSERT_EQ(run.record().status, "completed") << run.record().message;
+    Model& model = run.model();
+    Index free = -1;
+    double steeper = 0.0;
+    middle(model, ratio, free, steeper);
+    std::vector<double> per_element(model.element_count(), 0.0);
+    run.instance("BondSpring")->plugin->add_stiffness(model, per_element);
+    EXPECT_NEAR(per_element[free], 2.0 * steeper, 1e-12 * steeper);
+    // stable dt = 0.5 * 2 / sqrt(2 k_i / m), k_i = the two springs' steeper
+    // branch, shortened to a whole number of steps in the 2e-4 s step
+    const double stable = 1.0 / std::sqrt(2.0 * 2.0 * steeper / model.state().mass[free]);
+    const double dt = run.record().steps.back().time_step;
+    EXPECT_NEAR(dt, 2e-4 / std::ceil(2e-4 / stable), 1e-9 * dt);
+  }
+  // masses scaled to 1e-5 s: the free element gets 2 k_i (dt / (2 * 0.5))^2
+  // and the step is 1e-5 s
+  auto run = test::run_experiment(dir / "stiffer_compression.xml", {{"ratio", "10"}, {"mass_scaling", "1e-5"}},
+                                  dir / "scaled");
+  ASSERT_EQ(run.record().status, "completed") << run.record().message;
+  Index free = -1;
+  double steeper = 0.0;
+  middle(run.model(), 10.0, free, steeper);
+  const double mass = run.model().state().mass[free];
+  EXPECT_NEAR(mass, 2.0 * 2.0 * steeper * 1e-10, 1e-9 * mass);
+  EXPECT_NEAR(run.record().steps.back().time_step, 1e-5, 1e-14);
+}
+
 // Dynamic relaxation with threads: its residual loop (largest force, the
 // damping's Rayleigh quotient) runs in the element ranges' tasks above 4,096
 // elements; the relaxed state matches one thread's up to the tolerance, and

@@ -142,6 +142,10 @@ TEST_P(QuasiStaticPennate, MassScalingTimeScaledRampsAndRelaxationMatchTheDynami
   const Forces reference = run_point(dir, "ref", strain, coarse_pennate(kPennateReference), "pennate_mtc.xml");
   auto scaled = kPennateReference;
   scaled["mass_scaling"] = "3e-6";  // 7 times the physical stable step
+  // the heavier elements settle slower: with 0.1 s the slack point (-10%)
+  // ends at 11.6 mN, since the masses bound the ECM's stiffer compressive
+  // branch (0.15 s: 7.5 mN, the same forces within 0.5 mN)
+  scaled["settle"] = "0.15";
   scaled["max_residual_force"] = "1e-2";
   expect_close(reference, run_point(dir, "mass", strain, coarse_pennate(scaled), "pennate_mtc.xml"),
                "mass scaling", pennate_floor(strain));
