@@ -154,13 +154,17 @@ int main(int argc, char** argv) {
   auto* sweep = app.add_subcommand("sweep", "run one experiment for many values of a parameter, in parallel");
   std::string sweep_file, sweep_vary, sweep_out;
   std::vector<std::string> sweep_sets;
-  int sweep_jobs = 0;
+  int sweep_jobs = 0, sweep_threads = 1;
   bool sweep_force = false, sweep_table_only = false;
   sweep->add_option("file", sweep_file, "experiment XML file")->required();
   sweep->add_option("--vary", sweep_vary, "name=from:to:step or name=v1,v2,...")->required();
   sweep->add_option("--set", sweep_sets, "name=value for every point (repeatable)");
   sweep->add_option("--out", sweep_out, "sweep folder (default: <out_dir>/<name>-sweep-<name>); resumed if it exists");
-  sweep->add_option("--jobs,-j", sweep_jobs, "points run at once (default: the number of cores)")
+  sweep->add_option("--jobs,-j", sweep_jobs, "points run at once (default: the number of cores / --threads)")
+      ->check(CLI::Range(1, 1024));
+  sweep->add_option("--threads,-t", sweep_threads,
+                    "threads inside each point's run (myodem run --threads; default 1): for a continued curve, "
+                    "whose points wait for each other, or a model too big for one core's cache")
       ->check(CLI::Range(1, 1024));
   sweep->add_flag("--force", sweep_force, "discard the folder's earlier points and start again");
   sweep->add_flag("--table-only", sweep_table_only, "only rebuild table.csv and the plots from the points there");
@@ -288,6 +292,18 @@ int main(int argc, char** argv) {
       }
       o.out = sweep_out;
       o.jobs = sweep_jobs;
+      o.threads = sweep_threads;
+      {
+        // more threads than cores only makes them wait for each other
+        const int cores = usable_cores();
+        const int jobs = sweep_jobs > 0 ? sweep_jobs : std::max(1, cores / sweep_threads);
+        if (static_cast<long long>(jobs) * sweep_threads > cores)
+          std::fprintf(stderr,
+                       "myodem: -j %d x --threads %d = %lld threads on %d core%s (the machine's, or this process's "
+                       "affinity): they will wait for each other\n",
+                       jobs, sweep_threads, static_cast<long long>(jobs) * sweep_threads, cores,
+                       cores == 1 ? "" : "s");
+      }
       o.force = sweep_force;
       o.self_executable = self_executable(argv[0]);
       o.terminal = isatty(STDOUT_FILENO);

@@ -159,6 +159,10 @@ pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, cons
     args.push_back("--save-state");
     args.push_back(o.continuation);
   }
+  if (o.threads > 1) {
+    args.push_back("--threads");
+    args.push_back(std::to_string(o.threads));
+  }
   if (!initial_state.empty()) {
     args.push_back("--initial-state");
     args.push_back(initial_state.string());
@@ -246,8 +250,9 @@ void empty_folder_but_its_lock(const fs::path& folder) {
   if (ec) throw Error(folder.string() + ": cannot empty: " + ec.message());
 }
 
+// points at once: -j, or as many as the cores hold with each point's threads
 int jobs_of(const SweepOptions& o) {
-  return o.jobs > 0 ? o.jobs : usable_cores();
+  return o.jobs > 0 ? o.jobs : std::max(1, usable_cores() / std::max(1, o.threads));
 }
 
 // What a sweep's sweep.json records: the experiment, the variable and its

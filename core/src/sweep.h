@@ -18,7 +18,8 @@ struct SweepOptions {
   std::vector<double> values;
   std::map<std::string, std::string> overrides;  // --set, for every point
   std::filesystem::path out;                     // sweep folder; empty: default
-  int jobs = 0;                                  // 0: the number of cores
+  int jobs = 0;                                  // 0: the cores / threads (at least 1)
+  int threads = 1;                               // threads inside each point's run (myodem run --threads)
   bool force = false;                            // start again from nothing
   std::filesystem::path self_executable;         // the myodem binary
   bool terminal = false;

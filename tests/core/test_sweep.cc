@@ -17,6 +17,7 @@
 #include <string>
 #include <vector>
 
+#include "cores.h"
 #include "expression.h"
 #include "sweep.h"
 #include "test_support.h"
@@ -125,6 +126,44 @@ TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
   EXPECT_EQ(run_myodem(args + " --continuation stretch", &out), 2) << out;
   EXPECT_NE(out.find("holds another sweep"), std::string::npos) << out;
   EXPECT_EQ(fs::last_write_time(dir / "s" / "points" / "strain=0" / "run.json"), written);
+}
+
+// --threads reaches each point's run (myodem run --threads N), and the
+// default -j is then the cores / the threads; more threads than cores are
+// warned about
+TEST(Sweep, ThreadsReachEachPointsRunAndSetTheDefaultJobs) {
+  TempDir dir("sweep_threads");
+  std::string out;
+  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --threads 2 --out '" +
+                           (dir / "s").string() + "'",
+                       &out),
+            0)
+      << out;
+  const int cores = usable_cores();
+  EXPECT_NE(out.find(", " + std::to_string(std::max(1, cores / 2)) + " at a time,"), std::string::npos) << out;
+  EXPECT_EQ(out.find("will wait for each other"), std::string::npos) << out;
+  for (const char* point : {"strain=0", "strain=0.1"}) {
+    const auto j = run_json(dir / "s" / "points" / point);
+    EXPECT_NE(j["command_line"].get<std::string>().find(" --threads 2"), std::string::npos) << j["command_line"];
+    // asked for (a model this small then runs on one: the grain)
+    EXPECT_EQ(j.value("threads_requested", j["threads"].get<int>()), std::min(2, cores)) << j.dump();
+  }
+  // the same sweep: resumed, nothing run again, whatever the threads
+  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " --out '" + (dir / "s").string() + "'",
+                       &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("2 points (2 already done)"), std::string::npos) << out;
+  // -j x --threads above the cores
+  ASSERT_EQ(run_myodem("sweep " + kFiber + " --vary strain=0,0.1" + kRelax + " -j " + std::to_string(cores) +
+                           " --threads 2 --out '" + (dir / "over").string() + "'",
+                       &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("myodem: -j " + std::to_string(cores) + " x --threads 2 = " + std::to_string(2 * cores) +
+                     " threads on " + std::to_string(cores) + " core"),
+            std::string::npos)
+      << out;
 }
 
 // The same experiment reached through a symlink is the same sweep: it
