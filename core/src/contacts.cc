@@ -20,6 +20,7 @@ Index geom_index(dGeomID g) {
 
 void near_pair(void* data, dGeomID a, dGeomID b) { static_cast<OdeContacts*>(data)->on_pair(a, b); }
 void near_block(void* data, dGeomID a, dGeomID b) { static_cast<OdeContacts*>(data)->on_block_pair(a, b); }
+void near_local_block(void* data, dGeomID a, dGeomID b) { static_cast<OdeContacts*>(data)->on_local_block(a, b); }
 
 bool boxes_overlap(const dReal* a, const dReal* b) {
   return a[0] <= b[1] && b[0] <= a[1] && a[2] <= b[3] && b[2] <= a[3] && a[4] <= b[5] && b[4] <= a[5];
@@ -144,9 +145,10 @@ void OdeContacts::build(const Model& model) {
 
 void OdeContacts::on_pair(dxGeom* a, dxGeom* b) {
   const Index i = geom_index(a), j = geom_index(b);
+  if (i == j) return;  // a local refresh's element meets itself in its block
   const State& s = model_->state();
   const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
-  const double reach = s.radius[i] + s.radius[j] + skin_;
+  const double reach = s.radius[i] + s.radius[j] + reach_skin_;
   if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
   if (std::binary_search(bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i]),
                          bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i + 1]), j))
@@ -177,10 +179,72 @@ void OdeContacts::on_block_pair(dxGeom* a, dxGeom* b) {
   }
 }
 
+void OdeContacts::on_local_block(dxGeom* a, dxGeom* b) {
+  // the re-queried geom against a block of the top space: its geoms
+  dxGeom* block = dGeomIsSpace(a) ? a : b;
+  dxGeom* geom = dGeomIsSpace(a) ? b : a;
+  ++collide_calls_;
+  dSpaceCollide2(geom, block, this, &near_pair);
+}
+
+void OdeContacts::local_refresh(const Model& model, const std::vector<Index>& moved) {
+  const State& s = model.state();
+  is_moved_.assign(s.size(), 0);
+  for (Index i : moved) is_moved_[i] = 1;
+  // the pairs without a moved end stay (in their sorted order)
+  kept_first_.clear();
+  kept_second_.clear();
+  for (std::size_t k = 0; k < first_.size(); ++k)
+    if (!is_moved_[first_[k]] && !is_moved_[second_[k]]) {
+      kept_first_.push_back(first_[k]);
+      kept_second_.push_back(second_[k]);
+    }
+  // every moved geom at its present position first, then each asked of ODE
+  // with its sphere grown to r_i + 1.5 skin (the others' geoms are within
+  // skin/2 of their elements and have r_j + skin/2)
+  for (Index i : moved) dGeomSetPosition(geoms_[i], s.px[i], s.py[i], s.pz[i]);
+  scratch_.clear();
+  reach_skin_ = 1.5 * skin_;
+  for (Index i : moved) {
+    dGeomID g = geoms_[i];
+    dGeomSphereSetRadius(g, s.radius[i] + reach_skin_);
+    ++collide_calls_;
+    dSpaceCollide2(g, reinterpret_cast<dGeomID>(top_), this, &near_local_block);
+    dGeomSphereSetRadius(g, s.radius[i] + 0.5 * skin_);
+    ref_x_[i] = s.px[i];
+    ref_y_[i] = s.py[i];
+    ref_z_[i] = s.pz[i];
+  }
+  reach_skin_ = skin_;
+  std::sort(scratch_.begin(), scratch_.end());
+  scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
+  // merge the kept pairs and the new ones, sorted
+  first_.clear();
+  second_.clear();
+  std::size_t a = 0, b = 0;
+  while (a < kept_first_.size() || b < scratch_.size()) {
+    const bool take_kept =
+        b == scratch_.size() ||
+        (a < kept_first_.size() && std::make_pair(kept_first_[a], kept_second_[a]) < scratch_[b]);
+    if (take_kept) {
+      first_.push_back(kept_first_[a]);
+      second_.push_back(kept_second_[a]);
+      ++a;
+    } else {
+      first_.push_back(scratch_[b].first);
+      second_.push_back(scratch_[b].second);
+      ++b;
+    }
+  }
+  ++local_refreshes_;
+  requeried_ += moved.size();
+}
+
 void OdeContacts::refresh(const Model& model) {
   if (!enabled()) return;
   if (!top_ || stale_ || model_ != &model || geoms_.size() != model.element_count()) build(model);
   stale_ = false;
+  reach_skin_ = skin_;
   const State& s = model.state();
   // push positions into ODE only now, just before a detection
   for (Index i : members_) dGeomSetPosition(geoms_[i], s.px[i], s.py[i], s.pz[i]);
@@ -240,7 +304,19 @@ void OdeContacts::update(const Model& model, int threads) {
     worst_part_[t] = worst_in(thread_range_start(t, parts, n), thread_range_start(t + 1, parts, n));
   });
   // a max: the same on any threads
-  if (*std::max_element(worst_part_.begin(), worst_part_.end()) > limit) refresh(model);
+  if (!(*std::max_element(worst_part_.begin(), worst_part_.end()) > limit)) return;
+  // the members that moved so far: a few are asked of ODE again, many (or
+  // any, with local refreshes off) refresh the whole list
+  const std::size_t local_limit = local_limit_set_ ? local_limit_ : members_.size() / 32;
+  moved_.clear();
+  if (local_limit > 0)
+    for (Index i : members_)
+      if (moved2(static_cast<std::size_t>(i)) > limit) {
+        moved_.push_back(i);
+        if (moved_.size() > local_limit) break;
+      }
+  if (moved_.empty() || moved_.size() > local_limit) refresh(model);
+  else local_refresh(model, moved_);
 }
 
 std::size_t OdeContacts::memory_bytes() const {

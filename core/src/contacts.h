@@ -11,6 +11,18 @@
 // The candidate list holds every unbonded pair closer than r_i + r_j + skin.
 // It stays valid (every touching pair is in it) until an element has moved
 // more than skin/2 since the refresh; only then is ODE called again.
+//
+// When only a few elements have moved that far (a loose element rattling
+// among its neighbours while the rest stay put: a shortened fiber's popped
+// spring), only those are asked of ODE again ("local refresh"): each one's
+// pairs are dropped and found anew, out to r_i + r_j + 1.5 skin, and its
+// reference position becomes the present one. That reach keeps the list
+// valid: every other element is within skin/2 of its own reference, so it
+// moves less than a skin between any two moments since then, and the
+// re-queried one less than skin/2 from its new reference. A pair found by a
+// local refresh and not by a full one is farther apart than its contact
+// distance, so the forces are the same (SphereContact sums the list in its
+// sorted order).
 #pragma once
 
 #include <cstdint>
@@ -51,15 +63,22 @@ class OdeContacts : public ContactList {
 
   std::uint64_t collide_calls() const { return collide_calls_; }  // dSpaceCollide + dSpaceCollide2
   std::uint64_t refreshes() const { return refreshes_; }
+  std::uint64_t local_refreshes() const { return local_refreshes_; }  // refreshes of a few elements
+  std::uint64_t requeried() const { return requeried_; }              // elements they asked ODE again
+  // local refresh when at most this many members have moved skin/2 (0:
+  // always a full refresh); default members / 32
+  void set_local_limit(std::size_t limit) { local_limit_ = limit; local_limit_set_ = true; }
   std::size_t memory_bytes() const;
 
   // for the callbacks
   void on_pair(dxGeom* a, dxGeom* b);
   void on_block_pair(dxGeom* a, dxGeom* b);
+  void on_local_block(dxGeom* a, dxGeom* b);
 
  private:
   void build(const Model& model);
   void destroy();
+  void local_refresh(const Model& model, const std::vector<Index>& moved);
 
   std::size_t block_size_;
   double skin_ = 0.0;
@@ -83,6 +102,14 @@ class OdeContacts : public ContactList {
   std::vector<dxGeom*> survivors_;
   std::uint64_t collide_calls_ = 0;
   std::uint64_t refreshes_ = 0;
+  std::uint64_t local_refreshes_ = 0, requeried_ = 0;
+  std::size_t local_limit_ = 0;
+  bool local_limit_set_ = false;
+  double reach_skin_ = 0.0;             // on_pair's reach beyond r_i + r_j: the skin, 1.5 skin locally
+  Index local_ = -1;                    // the element a local refresh is asking about
+  std::vector<Index> moved_;            // update(): the members moved skin/2
+  std::vector<std::uint8_t> is_moved_;  // local_refresh(): marks of moved_
+  std::vector<Index> kept_first_, kept_second_;
 };
 
 }  // namespace myodem

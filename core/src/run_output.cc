@@ -174,6 +174,8 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
         {{"phase", host_phase_name(row.phase)}, {"plugin", row.plugin}, {"seconds", number(row.seconds)}});
   j["contacts"] = {{"ode_collide_calls", record.ode_collide_calls},
                    {"refreshes", record.contact_refreshes},
+                   {"local_refreshes", record.contact_local_refreshes},
+                   {"requeried_elements", record.contact_requeried},
                    {"candidates", record.contact_candidates},
                    {"memory_bytes", record.contact_memory_bytes}};
   j["outputs"] = record.outputs;

@@ -116,6 +116,8 @@ void Simulation::write_run_json() {
   if (options_.run_dir.empty()) return;
   record_.ode_collide_calls = contacts_.collide_calls();
   record_.contact_refreshes = contacts_.refreshes();
+  record_.contact_local_refreshes = contacts_.local_refreshes();
+  record_.contact_requeried = contacts_.requeried();
   record_.contact_candidates = contacts_.size();
   record_.contact_memory_bytes = contacts_.memory_bytes();
   myodem::write_run_json(options_.run_dir / "run.json", experiment_, options_, record_);
@@ -1110,10 +1112,12 @@ std::string Simulation::profile_table() const {
     out << line;
   }
   char line[160];
-  std::snprintf(line, sizeof line, "total         %9.4f s, %llu time steps; ODE collide calls %llu (%llu refreshes)\n",
-                total, static_cast<unsigned long long>(record_.total_steps),
+  std::snprintf(line, sizeof line,
+                "total         %9.4f s, %llu time steps; ODE collide calls %llu (%llu refreshes, %llu local)\n", total,
+                static_cast<unsigned long long>(record_.total_steps),
                 static_cast<unsigned long long>(record_.ode_collide_calls),
-                static_cast<unsigned long long>(record_.contact_refreshes));
+                static_cast<unsigned long long>(record_.contact_refreshes),
+                static_cast<unsigned long long>(contacts_.local_refreshes()));
   out << line;
   // (a plugin that took no time, e.g. one whose phase list was never run,
   // has no row)

@@ -82,6 +82,7 @@ struct RunRecord {
   std::uint64_t total_steps = 0;
   double wall_seconds = 0;
   std::uint64_t ode_collide_calls = 0, contact_refreshes = 0;
+  std::uint64_t contact_local_refreshes = 0, contact_requeried = 0;  // OdeContacts::local_refresh
   std::size_t contact_candidates = 0;
   std::size_t contact_memory_bytes = 0;
   std::size_t elements = 0, bonds = 0;

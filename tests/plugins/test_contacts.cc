@@ -124,13 +124,49 @@ TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
     far_before += gap > 0.56 * skin;
   }
   EXPECT_GT(far_before, 0u);
-  // element 0 at 0.51 skin from where the list was made: refresh
+  // element 0 at 0.51 skin from where the list was made: a local refresh
+  // (one element of 3,000 moved): its pairs found again out to 1.5 skin,
+  // the others' kept
   s.px[0] = x0[0] + 0.51 * skin * ux[0];
   s.py[0] = y0[0] + 0.51 * skin * uy[0];
   s.pz[0] = z0[0] + 0.51 * skin * uz[0];
+  const auto before_local = listed(contacts);
   contacts.update(model);
-  EXPECT_EQ(contacts.refreshes(), 2u);
-  EXPECT_EQ(listed(contacts), brute_force(model, skin));
+  EXPECT_EQ(contacts.refreshes(), 1u);
+  EXPECT_EQ(contacts.local_refreshes(), 1u);
+  EXPECT_EQ(contacts.requeried(), 1u);
+  {
+    const auto now = listed(contacts);
+    std::set<std::pair<Index, Index>> of_0_wide, others_before, others_now;
+    for (const auto& p : brute_force(model, 1.5 * skin))
+      if (p.first == 0) of_0_wide.insert(p);
+    for (const auto& p : before_local)
+      if (p.first != 0) others_before.insert(p);
+    std::set<std::pair<Index, Index>> of_0_now;
+    for (const auto& p : now) (p.first == 0 ? of_0_now : others_now).insert(p);
+    EXPECT_EQ(of_0_now, of_0_wide);
+    EXPECT_EQ(others_now, others_before);
+    for (const auto& p : brute_force(model, 0.0)) EXPECT_TRUE(now.count(p)) << p.first << "-" << p.second;
+  }
+  // with local refreshes off, the same move refreshes the whole list
+  {
+    OdeContacts full(32);
+    full.set_local_limit(0);
+    full.require(skin);
+    const std::vector<double> x = s.px, y = s.py, z = s.pz;
+    s.px = x0;
+    s.py = y0;
+    s.pz = z0;
+    full.update(model);  // made where the first list was made
+    s.px = x;
+    s.py = y;
+    s.pz = z;
+    EXPECT_EQ(full.refreshes(), 1u);
+    full.update(model);
+    EXPECT_EQ(full.refreshes(), 2u);
+    EXPECT_EQ(full.local_refreshes(), 0u);
+    EXPECT_EQ(listed(full), brute_force(model, skin));
+  }
   // the check on 2 and 3 threads (each its part of the elements, the
   // integrator's split): a move of 0.51 skin is seen in the last member of
   // every thread's part (all elements members, and the odd ones only)
@@ -145,19 +181,100 @@ TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
     for (int threads : {2, 3}) {
       for (int part = 0; part < threads; ++part) {
         SCOPED_TRACE(std::to_string(threads) + " threads, part " + std::to_string(part));
-        const std::size_t before = list.refreshes();
+        const std::size_t before = list.refreshes() + list.local_refreshes();
         list.update(model, threads);
-        EXPECT_EQ(list.refreshes(), before);  // nothing moved since the refresh
+        EXPECT_EQ(list.refreshes() + list.local_refreshes(), before);  // nothing moved since the refresh
         // the last member of this thread's part moves 0.51 skin
         const std::size_t end = (static_cast<std::size_t>(part) + 1) * s.size() / static_cast<std::size_t>(threads);
         std::size_t i = end - 1;
         if (every_other && i % 2 == 0) --i;
         s.px[i] += 0.51 * skin;
         list.update(model, threads);
-        EXPECT_EQ(list.refreshes(), before + 1) << "element " << i;
+        EXPECT_EQ(list.refreshes() + list.local_refreshes(), before + 1) << "element " << i;
       }
     }
   }
+}
+
+// Rattlers: a few elements jumping about (0.2 skin a move) among others
+// that drift slowly, as the loose elements of a popped fiber spring do. Local
+// refreshes follow the rattlers, a full one comes when many have drifted
+// half the skin; after every update each touching pair is listed.
+TEST(OdeContacts, LocalRefreshesKeepEveryTouchingPair) {
+  std::mt19937_64 rng(11);
+  Model model;
+  {
+    // 3000 spheres packed densely (about 8 neighbours within 1.5 skin)
+    std::uniform_real_distribution<double> pos(0.0, 0.011), rad(0.3e-3, 0.5e-3);
+    const auto mat = model.material("m", 1000.0);
+    for (int i = 0; i < 3000; ++i) model.add_sphere(pos(rng), pos(rng), pos(rng), rad(rng), mat);
+  }
+  OdeContacts contacts(32);
+  const double skin = 0.2e-3;
+  contacts.require(skin);
+  contacts.update(model);
+  State& s = model.state();
+  std::uniform_int_distribution<Index> pick(0, static_cast<Index>(s.size() - 1));
+  std::vector<Index> rattlers;
+  for (int k = 0; k < 30; ++k) rattlers.push_back(pick(rng));
+  std::normal_distribution<double> gauss;
+  for (int move = 0; move < 100; ++move) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      s.px[i] += 0.03 * skin * gauss(rng);
+      s.py[i] += 0.03 * skin * gauss(rng);
+      s.pz[i] += 0.03 * skin * gauss(rng);
+    }
+    for (Index i : rattlers) {
+      s.px[i] += 0.25 * skin * gauss(rng);
+      s.py[i] += 0.25 * skin * gauss(rng);
+      s.pz[i] += 0.25 * skin * gauss(rng);
+    }
+    contacts.update(model);
+    const auto now = listed(contacts);
+    std::size_t missing = 0;
+    for (const auto& p : brute_force(model, 0.0)) missing += !now.count(p);
+    ASSERT_EQ(missing, 0u) << "after move " << move;
+  }
+  EXPECT_GT(contacts.local_refreshes(), 20u);
+  EXPECT_GE(contacts.refreshes(), 1u);
+}
+
+// Why a local refresh looks out to 1.5 skin: element k, not asked again,
+// may be half a skin from its reference on the far side when i is
+// re-queried, and half a skin on the near side later (a skin closer), while
+// i closes half a skin more. Two spheres, r = 0.4 mm, skin 0.2 mm, 1.63 skin
+// apart: i moves towards k in two local refreshes while k backs off and
+// comes back; the pair, 1.1 skin apart at i's second refresh, then touches
+// (a list made out to 1 skin there would have missed it).
+TEST(OdeContacts, ALocalRefreshFindsPairsThatCloseAfterIt) {
+  Model model;
+  const auto mat = model.material("m", 1000.0);
+  const double r = 0.4e-3, skin = 0.2e-3;
+  const Index i = model.add_sphere(0.0, 0.0, 0.0, r, mat);
+  const Index k = model.add_sphere(2 * r + 1.63 * skin, 0.0, 0.0, r, mat);
+  OdeContacts contacts(32);
+  contacts.set_local_limit(1);
+  contacts.require(skin);
+  contacts.update(model);
+  EXPECT_EQ(contacts.size(), 0u);
+  State& s = model.state();
+  s.px[k] += 0.49 * skin;  // k backs off (below half the skin: no refresh)
+  contacts.update(model);
+  s.px[i] += 0.51 * skin;  // i's first local refresh: 1.61 skin apart
+  contacts.update(model);
+  EXPECT_EQ(contacts.size(), 0u);
+  s.px[i] += 0.51 * skin;  // the second: 1.1 skin apart
+  contacts.update(model);
+  EXPECT_EQ(contacts.refreshes(), 1u);
+  EXPECT_EQ(contacts.local_refreshes(), 2u);
+  s.px[k] -= 0.98 * skin;  // k comes back, 0.49 skin from its reference
+  s.px[i] += 0.49 * skin;  // and i 0.49 skin from its new one
+  contacts.update(model);
+  EXPECT_EQ(contacts.refreshes() + contacts.local_refreshes(), 3u);  // nothing asked of ODE
+  ASSERT_LT(s.px[k] - s.px[i], 2 * r);                              // they touch
+  ASSERT_EQ(contacts.size(), 1u);
+  EXPECT_EQ(contacts.first()[0], i);
+  EXPECT_EQ(contacts.second()[0], k);
 }
 
 TEST(SphereContact, PenaltyForceIsStiffnessTimesOverlap) {
