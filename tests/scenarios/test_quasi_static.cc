@@ -149,6 +149,11 @@ TEST_P(QuasiStaticPennate, MassScalingTimeScaledRampsAndRelaxationMatchTheDynami
   scaled["max_residual_force"] = "1e-2";
   expect_close(reference, run_point(dir, "mass", strain, coarse_pennate(scaled), "pennate_mtc.xml"),
                "mass scaling", pennate_floor(strain));
+  // masses scaled to 1e-5 s (25 times the physical stable step), as the
+  // paper-resolution curve of bench/README.md ("The 51-point curve, dynamic")
+  scaled["mass_scaling"] = "1e-5";
+  expect_close(reference, run_point(dir, "mass10", strain, coarse_pennate(scaled), "pennate_mtc.xml"),
+               "mass scaling to 1e-5 s", pennate_floor(strain));
   // the guard is the residual force (0.14% of the force scale): the
   // energy ratio means little for a slack MTC (-10%), whose elastic energy
   // is near zero
