@@ -296,7 +296,7 @@ int main(int argc, char** argv) {
       {
         // more threads than cores only makes them wait for each other
         const int cores = usable_cores();
-        const int jobs = sweep_jobs > 0 ? sweep_jobs : std::max(1, cores / sweep_threads);
+        const int jobs = myodem::sweep_jobs(o);
         if (static_cast<long long>(jobs) * sweep_threads > cores)
           std::fprintf(stderr,
                        "myodem: -j %d x --threads %d = %lld threads on %d core%s (the machine's, or this process's "

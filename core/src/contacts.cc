@@ -189,7 +189,7 @@ void OdeContacts::on_local_block(dxGeom* a, dxGeom* b) {
 
 void OdeContacts::local_refresh(const Model& model, const std::vector<Index>& moved) {
   const State& s = model.state();
-  is_moved_.assign(s.size(), 0);
+  is_moved_.resize(s.size(), 0);  // all 0 between calls: only the moved are marked, and unmarked at the end
   for (Index i : moved) is_moved_[i] = 1;
   // the pairs without a moved end stay (in their sorted order)
   kept_first_.clear();
@@ -236,6 +236,7 @@ void OdeContacts::local_refresh(const Model& model, const std::vector<Index>& mo
       ++b;
     }
   }
+  for (Index i : moved) is_moved_[i] = 0;
   ++local_refreshes_;
   requeried_ += moved.size();
 }

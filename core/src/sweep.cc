@@ -188,6 +188,10 @@ pid_t spawn_point(const SweepOptions& o, double value, const fs::path& dir, cons
 
 }  // namespace
 
+int sweep_jobs(const SweepOptions& o) {
+  return o.jobs > 0 ? o.jobs : std::max(1, usable_cores() / std::max(1, o.threads));
+}
+
 namespace {
 
 // A sweep made ready to run: its folder made, its sweep.json written, the
@@ -250,10 +254,6 @@ void empty_folder_but_its_lock(const fs::path& folder) {
   if (ec) throw Error(folder.string() + ": cannot empty: " + ec.message());
 }
 
-// points at once: -j, or as many as the cores hold with each point's threads
-int jobs_of(const SweepOptions& o) {
-  return o.jobs > 0 ? o.jobs : std::max(1, usable_cores() / std::max(1, o.threads));
-}
 
 // What a sweep's sweep.json records: the experiment, the variable and its
 // values, the --set overrides and --continuation.
@@ -472,7 +472,7 @@ SweepPlan prepare_sweep(const SweepOptions& o, PluginRegistry& registry, const s
     std::stable_sort(plan.todo.begin(), plan.todo.end(), [&](std::size_t a, std::size_t b) { return depth[a] < depth[b]; });
   }
   std::printf("sweep %s over %s: %d points (%d already done), %d at a time, in %s\n", experiment->name.c_str(),
-              o.variable.c_str(), result.points, result.skipped, jobs_of(o), result.folder.string().c_str());
+              o.variable.c_str(), result.points, result.skipped, sweep_jobs(o), result.folder.string().c_str());
   if (plan.again > 0)
     std::printf("%d point%s that did not complete run%s again; %s earlier attempt%s kept in %s\n", plan.again,
                 plan.again == 1 ? "" : "s", plan.again == 1 ? "s" : "", plan.again == 1 ? "its" : "their",
@@ -637,7 +637,7 @@ SweepResult tabulate(const SweepOptions& o, PluginRegistry& registry, bool check
 SweepResult run_sweep(const SweepOptions& o, PluginRegistry& registry) {
   std::vector<SweepPlan> plans;
   plans.push_back(prepare_sweep(o, registry, ""));
-  run_points(plans, jobs_of(o), o.terminal);
+  run_points(plans, sweep_jobs(o), o.terminal);
   SweepResult result = plans.front().result;
   const SweepResult table = tabulate(o, registry, false);
   result.table = table.table;
@@ -934,7 +934,7 @@ SweepResult run_sweep_family(const SweepOptions& o, const std::string& by, const
       std::fflush(stdout);
       plans.push_back(prepare_sweep(curves[k], registry, point_name(by, by_values[k])));
     }
-    run_points(plans, jobs_of(o), o.terminal);
+    run_points(plans, sweep_jobs(o), o.terminal);
   }
   std::vector<CollectedTable> tables;
   for (const SweepOptions& c : curves) {

@@ -42,6 +42,10 @@ struct SweepResult {
   int points = 0, completed = 0, failed = 0, skipped = 0;
 };
 
+// Points run at once: -j, or as many as the cores hold with each point's
+// --threads (at least 1).
+int sweep_jobs(const SweepOptions& options);
+
 SweepResult run_sweep(const SweepOptions& options, PluginRegistry& registry);
 
 // Builds table.csv and the plots from the point folders already there.

@@ -88,6 +88,14 @@ fs::path fiber_failing_where(const fs::path& dir, const std::string& condition) 
   return file;
 }
 
+// A command of a test's shell script was refused (exit code 2) with
+// `message`: its exit code in dir/NAME.rc, its output in dir/NAME.log
+void expect_refused(const TempDir& dir, const std::string& name, const std::string& message) {
+  const std::string log = test::read_text(dir / (name + ".log"));
+  EXPECT_EQ(test::read_text(dir / (name + ".rc")), "2\n") << log;
+  EXPECT_NE(log.find(message), std::string::npos) << log;
+}
+
 // `myodem sweep FILE --vary strain=0,0.1`, relaxed, into `out`
 int sweep_two_points(const fs::path& file, const fs::path& out, std::string* log) {
   return run_myodem("sweep '" + file.string() + "' --vary strain=0,0.1" + kRelax + " --out '" + out.string() + "'", log);
@@ -696,21 +704,11 @@ TEST(Sweep, ASecondSweepIntoARunningOnesFolderIsRefused) {
   test::write_text(dir / "twice.sh", script + "\n");
   ASSERT_EQ(std::system(("sh '" + (dir / "twice.sh").string() + "'").c_str()) >> 8, 128 + 15)
       << test::read_text(dir / "first.log");
-  EXPECT_EQ(test::read_text(dir / "second.rc"), "2\n") << test::read_text(dir / "second.log");
-  EXPECT_NE(test::read_text(dir / "second.log").find("another myodem sweep is running in this folder"),
-            std::string::npos)
-      << test::read_text(dir / "second.log");
+  expect_refused(dir, "second", "another myodem sweep is running in this folder");
   // nor does --force empty it under the running sweep
-  EXPECT_EQ(test::read_text(dir / "third.rc"), "2\n") << test::read_text(dir / "third.log");
-  EXPECT_NE(test::read_text(dir / "third.log").find("another myodem sweep is running in this folder"),
-            std::string::npos)
-      << test::read_text(dir / "third.log");
+  expect_refused(dir, "third", "another myodem sweep is running in this folder");
   // nor is its table rebuilt under it (its points are not there yet)
-  EXPECT_EQ(test::read_text(dir / "table.rc"), "2\n") << test::read_text(dir / "table.log");
-  EXPECT_NE(test::read_text(dir / "table.log").find("its sweep is still running (it holds sweep.lock); nothing was "
-                                                     "touched"),
-            std::string::npos)
-      << test::read_text(dir / "table.log");
+  expect_refused(dir, "table", "its sweep is still running (it holds sweep.lock); nothing was touched");
   EXPECT_EQ(run_json(dir / "s" / "points" / "strain=0")["status"], "interrupted");  // the first's, told by it
   EXPECT_FALSE(fs::exists(dir / "s" / "sweep.lock"));  // removed when the first ended
 }
@@ -728,10 +726,7 @@ TEST(Sweep, TableOnlyRefusesARunningFamilyAndSaysWhyALockFails) {
   test::write_text(dir / "family.sh", script + "\n");
   ASSERT_EQ(std::system(("sh '" + (dir / "family.sh").string() + "'").c_str()) >> 8, 128 + 15)
       << test::read_text(dir / "first.log");
-  EXPECT_EQ(test::read_text(dir / "table.rc"), "2\n") << test::read_text(dir / "table.log");
-  EXPECT_NE(test::read_text(dir / "table.log").find("its sweep is still running (it holds sweep.lock)"),
-            std::string::npos)
-      << test::read_text(dir / "table.log");
+  expect_refused(dir, "table", "its sweep is still running (it holds sweep.lock)");
   // a sweep.lock that is a folder: not a running sweep
   TempDir other("lock_folder");
   std::string out;

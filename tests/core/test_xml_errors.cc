@@ -716,10 +716,9 @@ TEST(XmlErrors, ACommaInANumberIsRefused) {
   EXPECT_DOUBLE_EQ(evaluate_number("max(2, 3)"), 3.0);
 }
 
-// The sweep's plots are PNG files of their own in the sweep folder: not
-// its table.csv or sweep.json, not outside it, not another plot's
-TEST(XmlErrors, SweepPlotFileIsAPngOfItsOwnInTheSweepFolder) {
-  const std::string head = R"(<Experiment format="1">
+// A fiber held at 1% for one step: lines 1-8 of the sweep-table tests'
+// experiments (their messages name the lines after it)
+const char* kHeldFiberHead = R"(<Experiment format="1">
   <Step label="build">
     <BuildFiber/>
   </Step>
@@ -727,8 +726,13 @@ TEST(XmlErrors, SweepPlotFileIsAPngOfItsOwnInTheSweepFolder) {
   <BondSpring family="tendon" young_modulus="800e6"/>
   <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="0.01" stretch_duration="0.001"/>
   <Step label="hold" duration="0.002"/>
-  <SweepTable><Column name="F" unit="N" quantity="hold.reaction" step="hold"/></SweepTable>
 )";
+
+// The sweep's plots are PNG files of their own in the sweep folder: not
+// its table.csv or sweep.json, not outside it, not another plot's
+TEST(XmlErrors, SweepPlotFileIsAPngOfItsOwnInTheSweepFolder) {
+  const std::string head = std::string(kHeldFiberHead) +
+                           "  <SweepTable><Column name=\"F\" unit=\"N\" quantity=\"hold.reaction\" step=\"hold\"/></SweepTable>\n";
   const struct {
     std::string plots;
     int line;
@@ -752,16 +756,7 @@ TEST(XmlErrors, SweepPlotFileIsAPngOfItsOwnInTheSweepFolder) {
 // from the plugin's start (a builder's build step, another plugin's first
 // time step), so reading it at an earlier step is refused, not nan
 TEST(XmlErrors, AColumnReadsAQuantityOnlyWhereItExists) {
-  const std::string head = R"(<Experiment format="1">
-  <Step label="build">
-    <BuildFiber/>
-  </Step>
-  <BondSpring family="fiber" young_modulus="37.44e3"/>
-  <BondSpring family="tendon" young_modulus="800e6"/>
-  <IsometricHold fixed="tendon_bottom" moving="tendon_top" strain="0.01" stretch_duration="0.001"/>
-  <Step label="hold" duration="0.002"/>
-  <SweepTable>
-)";
+  const std::string head = std::string(kHeldFiberHead) + "  <SweepTable>\n";
   expect_input_error(head + R"(    <Column name="F0" unit="N" quantity="hold.reaction" step="build"/>
   </SweepTable>
 </Experiment>
