@@ -187,18 +187,15 @@ void OdeContacts::on_local_block(dxGeom* a, dxGeom* b) {
   dSpaceCollide2(geom, block, this, &near_pair);
 }
 
+std::size_t OdeContacts::find_pair(Index i, Index j) const {
+  // the first listed pair not below (i, j): i's run of first_, then j in it
+  std::size_t k = static_cast<std::size_t>(std::lower_bound(first_.begin(), first_.end(), i) - first_.begin());
+  while (k < first_.size() && first_[k] == i && second_[k] < j) ++k;
+  return k;
+}
+
 void OdeContacts::local_refresh(const Model& model, const std::vector<Index>& moved) {
   const State& s = model.state();
-  is_moved_.resize(s.size(), 0);  // all 0 between calls: only the moved are marked, and unmarked at the end
-  for (Index i : moved) is_moved_[i] = 1;
-  // the pairs without a moved end stay (in their sorted order)
-  kept_first_.clear();
-  kept_second_.clear();
-  for (std::size_t k = 0; k < first_.size(); ++k)
-    if (!is_moved_[first_[k]] && !is_moved_[second_[k]]) {
-      kept_first_.push_back(first_[k]);
-      kept_second_.push_back(second_[k]);
-    }
   // every moved geom at its present position first, then each asked of ODE
   // with its sphere grown to r_i + 1.5 skin (the others' geoms are within
   // skin/2 of their elements and have r_j + skin/2)
@@ -218,27 +215,64 @@ void OdeContacts::local_refresh(const Model& model, const std::vector<Index>& mo
   reach_skin_ = skin_;
   std::sort(scratch_.begin(), scratch_.end());
   scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
-  // merge the kept pairs and the new ones, sorted
-  first_.clear();
-  second_.clear();
-  std::size_t a = 0, b = 0;
-  while (a < kept_first_.size() || b < scratch_.size()) {
-    const bool take_kept =
-        b == scratch_.size() ||
-        (a < kept_first_.size() && std::make_pair(kept_first_[a], kept_second_[a]) < scratch_[b]);
-    if (take_kept) {
-      first_.push_back(kept_first_[a]);
-      second_.push_back(kept_second_[a]);
-      ++a;
-    } else {
-      first_.push_back(scratch_[b].first);
-      second_.push_back(scratch_[b].second);
-      ++b;
+  // the pairs found that are not listed yet (a moved element's old pairs
+  // stay: a pair listed too many only costs the force loop a test, and
+  // finding them would cost a pass over the whole list each time)
+  added_.clear();
+  for (const auto& [i, j] : scratch_) {
+    const std::size_t k = find_pair(i, j);
+    if (k == first_.size() || first_[k] != i || second_[k] != j) added_.emplace_back(i, j);
+  }
+  if (!added_.empty()) {
+    // merged in from the back: only the pairs after the first new one move
+    std::size_t old_end = first_.size(), a = added_.size();
+    first_.resize(old_end + a);
+    second_.resize(old_end + a);
+    for (std::size_t w = old_end + a; a > 0;) {
+      --w;
+      if (old_end > 0 && std::make_pair(first_[old_end - 1], second_[old_end - 1]) > added_[a - 1]) {
+        --old_end;
+        first_[w] = first_[old_end];
+        second_[w] = second_[old_end];
+      } else {
+        --a;
+        first_[w] = added_[a].first;
+        second_[w] = added_[a].second;
+      }
     }
   }
-  for (Index i : moved) is_moved_[i] = 0;
   ++local_refreshes_;
   requeried_ += moved.size();
+  if (first_.size() > prune_above_) prune(model);
+}
+
+void OdeContacts::prune(const Model& model) {
+  // Drops the pairs more than r_i + r_j + 2 skin apart. Each element is
+  // within skin/2 of its reference now and stays so until it is asked of
+  // ODE again, so it moves less than a skin from here until then: such a
+  // pair cannot touch before one of its elements is asked again (a full or
+  // a local refresh, which finds it anew if it comes within reach).
+  const State& s = model.state();
+  const double reach_skin = 2.0 * skin_;
+  std::size_t w = 0;
+  for (std::size_t k = 0; k < first_.size(); ++k) {
+    const Index i = first_[k], j = second_[k];
+    const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+    const double reach = s.radius[i] + s.radius[j] + reach_skin;
+    first_[w] = i;
+    second_[w] = j;
+    w += dx * dx + dy * dy + dz * dz < reach * reach;
+  }
+  first_.resize(w);
+  second_.resize(w);
+  ++prunes_;
+  set_prune_limit();
+}
+
+void OdeContacts::set_prune_limit() {
+  // the list may grow by a quarter (local refreshes only add pairs) before
+  // the pairs gone out of reach are dropped
+  prune_above_ = first_.size() + std::max<std::size_t>(first_.size() / 4, 1024);
 }
 
 void OdeContacts::refresh(const Model& model) {
@@ -268,6 +302,7 @@ void OdeContacts::refresh(const Model& model) {
   ref_y_ = s.py;
   ref_z_ = s.pz;
   ++refreshes_;
+  set_prune_limit();
 }
 
 void OdeContacts::update(const Model& model, int threads) {
@@ -282,42 +317,48 @@ void OdeContacts::update(const Model& model, int threads) {
   const double* py = s.py.data();
   const double* pz = s.pz.data();
   const bool everyone = members_.size() == s.size();
-  // the largest squared move of the members among elements [begin, end)
-  auto moved2 = [&](std::size_t i) {  // squared move of element i since the last refresh
-    const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
-    return dx * dx + dy * dy + dz * dz;
-  };
-  auto worst_in = [&](std::size_t begin, std::size_t end) {
-    double worst = 0.0;
+  const std::size_t local_limit = local_limit_set_ ? local_limit_ : members_.size() / 32;
+  // each thread's part of the members (the integrator's split, integrator.h;
+  // one thread: the plain loop): how many moved more than skin/2, and the
+  // first local_limit + 1 of them
+  auto scan = [&](std::size_t t, std::size_t begin, std::size_t end) {
+    std::vector<Index>& moved = moved_part_[t];
+    moved.clear();
+    std::size_t count = 0;
+    auto look = [&](std::size_t i) {
+      const double dx = px[i] - ref_x_[i], dy = py[i] - ref_y_[i], dz = pz[i] - ref_z_[i];
+      if (dx * dx + dy * dy + dz * dz > limit) {  // rare: a branch
+        if (moved.size() <= local_limit) moved.push_back(static_cast<Index>(i));
+        ++count;
+      }
+    };
     if (everyone) {
-      for (std::size_t i = begin; i < end; ++i) worst = std::max(worst, moved2(i));
+      for (std::size_t i = begin; i < end; ++i) look(i);
     } else {  // members_ is sorted
       const auto first = std::lower_bound(members_.begin(), members_.end(), static_cast<Index>(begin));
       const auto last = std::lower_bound(first, members_.end(), static_cast<Index>(end));
-      for (auto it = first; it != last; ++it) worst = std::max(worst, moved2(static_cast<std::size_t>(*it)));
+      for (auto it = first; it != last; ++it) look(static_cast<std::size_t>(*it));
     }
-    return worst;
+    moved_count_[t] = count;
   };
-  // the integrator's split (integrator.h); one thread: the plain loop
   const std::size_t n = s.size(), parts = static_cast<std::size_t>(std::max(1, threads));
-  worst_part_.assign(parts, 0.0);
+  moved_part_.resize(parts);
+  moved_count_.assign(parts, 0);
   run_tasks(threads, parts, [&](std::size_t t) {
-    worst_part_[t] = worst_in(thread_range_start(t, parts, n), thread_range_start(t + 1, parts, n));
+    scan(t, thread_range_start(t, parts, n), thread_range_start(t + 1, parts, n));
   });
-  // a max: the same on any threads
-  if (!(*std::max_element(worst_part_.begin(), worst_part_.end()) > limit)) return;
-  // the members that moved so far: a few are asked of ODE again, many (or
-  // any, with local refreshes off) refresh the whole list
-  const std::size_t local_limit = local_limit_set_ ? local_limit_ : members_.size() / 32;
+  std::size_t count = 0;
+  for (std::size_t c : moved_count_) count += c;
+  if (count == 0) return;
+  // a few moved are asked of ODE again (in element order: the parts are in
+  // order), many (or any, with local refreshes off) refresh the whole list
+  if (count > local_limit) {
+    refresh(model);
+    return;
+  }
   moved_.clear();
-  if (local_limit > 0)
-    for (Index i : members_)
-      if (moved2(static_cast<std::size_t>(i)) > limit) {
-        moved_.push_back(i);
-        if (moved_.size() > local_limit) break;
-      }
-  if (moved_.empty() || moved_.size() > local_limit) refresh(model);
-  else local_refresh(model, moved_);
+  for (const auto& part : moved_part_) moved_.insert(moved_.end(), part.begin(), part.end());
+  local_refresh(model, moved_);
 }
 
 std::size_t OdeContacts::memory_bytes() const {

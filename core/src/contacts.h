@@ -15,14 +15,19 @@
 // When only a few elements have moved that far (a loose element rattling
 // among its neighbours while the rest stay put: a shortened fiber's popped
 // spring), only those are asked of ODE again ("local refresh"): each one's
-// pairs are dropped and found anew, out to r_i + r_j + 1.5 skin, and its
-// reference position becomes the present one. That reach keeps the list
-// valid: every other element is within skin/2 of its own reference, so it
-// moves less than a skin between any two moments since then, and the
-// re-queried one less than skin/2 from its new reference. A pair found by a
-// local refresh and not by a full one is farther apart than its contact
-// distance, so the forces are the same (SphereContact sums the list in its
-// sorted order).
+// pairs out to r_i + r_j + 1.5 skin are found anew and added to the list
+// where missing, and its reference position becomes the present one. That
+// reach keeps the list valid: every other element is within skin/2 of its
+// own reference, so it moves less than a skin between any two moments since
+// then, and the re-queried one less than skin/2 from its new reference.
+// Its old pairs stay listed (removing them would cost a pass over the list
+// each time); once local refreshes have grown the list by a quarter, a pass
+// drops the pairs farther apart than r_i + r_j + 2 skin, which cannot
+// touch before one of their elements is asked of ODE again ("prune"). A pair
+// listed by a local refresh or kept by a prune and not by a full refresh is
+// farther apart than its contact distance, so the forces are the same
+// (SphereContact sums the list in its sorted order and skips the pairs that
+// do not touch).
 #pragma once
 
 #include <cstdint>
@@ -65,6 +70,7 @@ class OdeContacts : public ContactList {
   std::uint64_t refreshes() const { return refreshes_; }
   std::uint64_t local_refreshes() const { return local_refreshes_; }  // refreshes of a few elements
   std::uint64_t requeried() const { return requeried_; }              // elements they asked ODE again
+  std::uint64_t prunes() const { return prunes_; }  // passes that dropped the pairs gone out of reach
   // local refresh when at most this many members have moved skin/2 (0:
   // always a full refresh); default members / 32
   void set_local_limit(std::size_t limit) { local_limit_ = limit; local_limit_set_ = true; }
@@ -79,6 +85,9 @@ class OdeContacts : public ContactList {
   void build(const Model& model);
   void destroy();
   void local_refresh(const Model& model, const std::vector<Index>& moved);
+  void prune(const Model& model);
+  void set_prune_limit();
+  std::size_t find_pair(Index i, Index j) const;  // position of (i, j) in the list, or where it would go
 
   std::size_t block_size_;
   double skin_ = 0.0;
@@ -96,7 +105,8 @@ class OdeContacts : public ContactList {
   std::vector<std::size_t> bond_offset_;
   std::vector<Index> bond_neighbor_;
   std::vector<double> ref_x_, ref_y_, ref_z_;  // positions at the last refresh
-  std::vector<double> worst_part_;  // update(): each thread's largest squared move
+  std::vector<std::vector<Index>> moved_part_;  // update(): each thread's moved members
+  std::vector<std::size_t> moved_count_;        // update(): and how many
   std::vector<Index> first_, second_;
   std::vector<std::pair<Index, Index>> scratch_;
   std::vector<dxGeom*> survivors_;
@@ -108,8 +118,9 @@ class OdeContacts : public ContactList {
   double reach_skin_ = 0.0;             // on_pair's reach beyond r_i + r_j: the skin, 1.5 skin locally
   Index local_ = -1;                    // the element a local refresh is asking about
   std::vector<Index> moved_;            // update(): the members moved skin/2
-  std::vector<std::uint8_t> is_moved_;  // local_refresh(): marks of moved_
-  std::vector<Index> kept_first_, kept_second_;
+  std::vector<std::pair<Index, Index>> added_;  // local_refresh(): the pairs it adds
+  std::uint64_t prunes_ = 0;
+  std::size_t prune_above_ = 0;  // prune() when the list grows past this
 };
 
 }  // namespace myodem

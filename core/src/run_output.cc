@@ -176,6 +176,7 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
                    {"refreshes", record.contact_refreshes},
                    {"local_refreshes", record.contact_local_refreshes},
                    {"requeried_elements", record.contact_requeried},
+                   {"prunes", record.contact_prunes},
                    {"candidates", record.contact_candidates},
                    {"memory_bytes", record.contact_memory_bytes}};
   j["outputs"] = record.outputs;

@@ -83,6 +83,7 @@ struct RunRecord {
   double wall_seconds = 0;
   std::uint64_t ode_collide_calls = 0, contact_refreshes = 0;
   std::uint64_t contact_local_refreshes = 0, contact_requeried = 0;  // OdeContacts::local_refresh
+  std::uint64_t contact_prunes = 0;                                   // OdeContacts::prune
   std::size_t contact_candidates = 0;
   std::size_t contact_memory_bytes = 0;
   std::size_t elements = 0, bonds = 0;

@@ -2,6 +2,7 @@
 // brute force, and the SphereContact penalty force against k * overlap.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <set>
@@ -36,6 +37,16 @@ std::set<std::pair<Index, Index>> listed(const OdeContacts& c) {
   std::set<std::pair<Index, Index>> pairs;
   for (std::size_t k = 0; k < c.size(); ++k) pairs.insert({c.first()[k], c.second()[k]});
   return pairs;
+}
+
+// the list is sorted by (first, second), each pair once, first < second
+bool strictly_sorted(const OdeContacts& c) {
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    if (c.first()[k] >= c.second()[k]) return false;
+    if (k > 0 && std::make_pair(c.first()[k - 1], c.second()[k - 1]) >= std::make_pair(c.first()[k], c.second()[k]))
+      return false;
+  }
+  return true;
 }
 
 // 3000 spheres at random in a box, some bonded
@@ -125,8 +136,8 @@ TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
   }
   EXPECT_GT(far_before, 0u);
   // element 0 at 0.51 skin from where the list was made: a local refresh
-  // (one element of 3,000 moved): its pairs found again out to 1.5 skin,
-  // the others' kept
+  // (one element of 3,000 moved): its pairs found again out to 1.5 skin and
+  // added to those it had, the others' kept
   s.px[0] = x0[0] + 0.51 * skin * ux[0];
   s.py[0] = y0[0] + 0.51 * skin * uy[0];
   s.pz[0] = z0[0] + 0.51 * skin * uz[0];
@@ -142,9 +153,12 @@ TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
       if (p.first == 0) of_0_wide.insert(p);
     for (const auto& p : before_local)
       if (p.first != 0) others_before.insert(p);
-    std::set<std::pair<Index, Index>> of_0_now;
+    std::set<std::pair<Index, Index>> of_0_now, of_0_both = of_0_wide;
     for (const auto& p : now) (p.first == 0 ? of_0_now : others_now).insert(p);
-    EXPECT_EQ(of_0_now, of_0_wide);
+    for (const auto& p : before_local)
+      if (p.first == 0) of_0_both.insert(p);
+    EXPECT_TRUE(std::includes(of_0_now.begin(), of_0_now.end(), of_0_wide.begin(), of_0_wide.end()));
+    EXPECT_EQ(of_0_now, of_0_both);
     EXPECT_EQ(others_now, others_before);
     for (const auto& p : brute_force(model, 0.0)) EXPECT_TRUE(now.count(p)) << p.first << "-" << p.second;
   }
@@ -234,9 +248,62 @@ TEST(OdeContacts, LocalRefreshesKeepEveryTouchingPair) {
     std::size_t missing = 0;
     for (const auto& p : brute_force(model, 0.0)) missing += !now.count(p);
     ASSERT_EQ(missing, 0u) << "after move " << move;
+    ASSERT_TRUE(strictly_sorted(contacts)) << "after move " << move;
   }
   EXPECT_GT(contacts.local_refreshes(), 20u);
   EXPECT_GE(contacts.refreshes(), 1u);
+}
+
+// Wanderers: 300 of 3000 elements in a random walk of 0.6 skin a move
+// among others that drift (each move a local refresh), so that they keep meeting new
+// neighbours and their old pairs pile up in the list until a prune drops
+// those gone beyond r_i + r_j + 2 skin. The list stays complete, sorted and
+// free of bonded pairs throughout, and right after each prune holds no pair
+// farther apart than that.
+TEST(OdeContacts, PrunesThePairsGoneOutOfReachAndStaysComplete) {
+  std::mt19937_64 rng(5);
+  Model model;
+  random_model(model, rng);
+  OdeContacts contacts(32);
+  contacts.set_local_limit(3000);  // always local
+  const double skin = 0.2e-3;
+  contacts.require(skin);
+  contacts.update(model);
+  State& s = model.state();
+  std::normal_distribution<double> gauss;
+  std::size_t checked_prunes = 0;
+  for (int move = 0; move < 150; ++move) {
+    for (std::size_t i = 0; i < s.size(); ++i) {  // every element drifts
+      s.px[i] += 0.05 * skin * gauss(rng);
+      s.py[i] += 0.05 * skin * gauss(rng);
+      s.pz[i] += 0.05 * skin * gauss(rng);
+    }
+    for (Index i = 0; i < 3000; i += 10) {
+      double x = gauss(rng), y = gauss(rng), z = gauss(rng);
+      const double scale = 0.6 * skin / std::sqrt(x * x + y * y + z * z);
+      s.px[i] += scale * x;
+      s.py[i] += scale * y;
+      s.pz[i] += scale * z;
+    }
+    const std::uint64_t prunes = contacts.prunes();
+    contacts.update(model);
+    ASSERT_EQ(contacts.refreshes(), 1u);
+    const auto now = listed(contacts);
+    ASSERT_TRUE(strictly_sorted(contacts)) << "after move " << move;
+    std::size_t missing = 0;
+    for (const auto& p : brute_force(model, 0.0)) missing += !now.count(p);
+    ASSERT_EQ(missing, 0u) << "after move " << move;
+    const auto wide = brute_force(model, 2.0 * skin);  // never holds a bonded pair
+    for (const auto& p : now)
+      if (!wide.count(p)) {
+        // out of reach: allowed only until the next prune, never bonded
+        ASSERT_EQ(contacts.prunes(), prunes) << p.first << "-" << p.second << " after a prune, move " << move;
+        ASSERT_FALSE(p.second == p.first + 1 && p.first % 7 == 0) << "a bonded pair listed";
+      }
+    checked_prunes += contacts.prunes() > prunes;
+  }
+  EXPECT_EQ(contacts.local_refreshes(), 150u);
+  EXPECT_GE(checked_prunes, 1u);
 }
 
 // Why a local refresh looks out to 1.5 skin: element k, not asked again,
