@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -48,18 +49,44 @@ struct ContactData {
   double final_energy = 0.0;
 };
 
-// f += stiffness * overlap along the centre line, for each candidate pair that
-// overlaps (and, when Masked, has both elements in the set), written only on
-// the ends in elements [begin, end) (a thread's range; everything with one
-// thread). Returns the number of overlapping pairs whose first element is in
-// the range (each pair once over the ranges). Every element gets its pairs'
-// forces in list order, whatever the ranges: the same bits for any thread
-// count.
+// The candidate pairs [begin, end) that overlap (and, when Masked, have
+// both elements in the set), in list order: their positions in the list are
+// written to `touching`, which must hold end - begin. Returns how many.
+// Branch-free: most candidates do not touch, and whether one does is a coin
+// toss for the branch predictor where the fibers are squeezed together.
 template <bool Masked>
-std::size_t accumulate_contact_forces(std::span<const Index> first,
-                                      std::span<const Index> second,
-                                      const std::uint8_t* in_set, double stiffness,
-                                      myodem::State& s, Index begin, Index end) {
+std::size_t find_touching(std::span<const Index> first, std::span<const Index> second,
+                          const std::uint8_t* in_set, const myodem::State& s, std::size_t begin,
+                          std::size_t end, std::uint32_t* touching) {
+  const double* px = s.px.data();
+  const double* py = s.py.data();
+  const double* pz = s.pz.data();
+  const double* radius = s.radius.data();
+  std::size_t count = 0;
+  for (std::size_t c = begin; c < end; ++c) {
+    const Index i = first[c], j = second[c];
+    const double dx = px[j] - px[i];
+    const double dy = py[j] - py[i];
+    const double dz = pz[j] - pz[i];
+    const double reach = radius[i] + radius[j];
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    // no direction for coincident centres: skipped rather than divide by 0
+    bool touch = (d2 < reach * reach) & (d2 != 0.0);
+    if constexpr (Masked) touch &= (in_set[i] & in_set[j]) != 0;
+    touching[count] = static_cast<std::uint32_t>(c);
+    count += touch;
+  }
+  return count;
+}
+
+// f += stiffness * overlap along the centre line for the touching pairs
+// (positions in the list, in list order), written only on the ends in
+// elements [begin, end) (a thread's range; everything with one thread).
+// Every element gets its pairs' forces in list order, whatever the ranges:
+// the same bits for any thread count.
+void add_contact_forces(std::span<const Index> first, std::span<const Index> second,
+                        std::span<const std::uint32_t> touching, double stiffness, myodem::State& s,
+                        Index begin, Index end) {
   const double* px = s.px.data();
   const double* py = s.py.data();
   const double* pz = s.pz.data();
@@ -67,30 +94,21 @@ std::size_t accumulate_contact_forces(std::span<const Index> first,
   double* fx = s.fx.data();
   double* fy = s.fy.data();
   double* fz = s.fz.data();
-  std::size_t active = 0;
-  const std::size_t np = first.size();
-  for (std::size_t c = 0; c < np; ++c) {
+  for (const std::uint32_t c : touching) {
     const Index i = first[c], j = second[c];
     const bool own_i = i >= begin && i < end, own_j = j >= begin && j < end;
     if (!(own_i || own_j)) continue;
-    if constexpr (Masked) {
-      if (!(in_set[i] & in_set[j])) continue;
-    }
     const double dx = px[j] - px[i];
     const double dy = py[j] - py[i];
     const double dz = pz[j] - pz[i];
     const double reach = radius[i] + radius[j];
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    // no direction for coincident centres: skip rather than divide by 0
-    if (d2 >= reach * reach || d2 == 0.0) continue;
-    const double d = std::sqrt(d2);
+    const double d = std::sqrt(dx * dx + dy * dy + dz * dz);
     const double scale = stiffness * (reach - d) / d;  // |f| / d
     // f on j points from i to j (apart), f on i opposite
     if (own_i) {
       fx[i] -= scale * dx;
       fy[i] -= scale * dy;
       fz[i] -= scale * dz;
-      ++active;
     }
     if (own_j) {
       fx[j] += scale * dx;
@@ -98,7 +116,6 @@ std::size_t accumulate_contact_forces(std::span<const Index> first,
       fz[j] += scale * dz;
     }
   }
-  return active;
 }
 
 // 0.5 * stiffness * overlap^2 summed over the overlapping candidate pairs (J)
@@ -200,23 +217,36 @@ class SphereContact final : public myodem::Plugin {
     myodem::State& s = ctx.model.state();
     const auto first = ctx.contacts.first();
     const auto second = ctx.contacts.second();
-    // with threads, task t takes the pairs with an end in element range t
+    const std::size_t np = first.size();
+    if (np > std::numeric_limits<std::uint32_t>::max())
+      throw myodem::Error("SphereContact: more than 2^32 candidate pairs");
+    // two passes, each on the run's threads: task t finds the touching
+    // pairs among its share of the list, then task t adds the forces of
+    // every touching pair (in list order) to the ends in its element range
     // (t n / T: the host's loops split so too, when they have as many
-    // threads; Context::threads_for) and writes only
-    // those ends: each task scans the whole list, computes its own pairs
+    // threads; Context::threads_for)
     const std::size_t n = s.size();
     const std::size_t tasks = static_cast<std::size_t>(threads_);
-    active_per_task_.assign(tasks, 0);
+    touching_.resize(np);
+    touching_begin_.resize(tasks);
+    touching_count_.assign(tasks, 0);
+    myodem::run_tasks(threads_, tasks, [&](std::size_t t) {
+      const std::size_t begin = t * np / tasks, end = (t + 1) * np / tasks;
+      touching_begin_[t] = begin;
+      touching_count_[t] =
+          data.in_set.empty()
+              ? find_touching<false>(first, second, nullptr, s, begin, end, touching_.data() + begin)
+              : find_touching<true>(first, second, data.in_set.data(), s, begin, end, touching_.data() + begin);
+    });
     myodem::run_tasks(threads_, tasks, [&](std::size_t t) {
       const Index begin = static_cast<Index>(t * n / tasks), end = static_cast<Index>((t + 1) * n / tasks);
-      active_per_task_[t] =
-          data.in_set.empty()
-              ? accumulate_contact_forces<false>(first, second, nullptr, data.config.stiffness, s, begin, end)
-              : accumulate_contact_forces<true>(first, second, data.in_set.data(), data.config.stiffness, s,
-                                                begin, end);
+      for (std::size_t part = 0; part < tasks; ++part)
+        add_contact_forces(first, second,
+                           std::span<const std::uint32_t>(touching_.data() + touching_begin_[part], touching_count_[part]),
+                           data.config.stiffness, s, begin, end);
     });
     data.active_pairs = 0;
-    for (std::size_t a : active_per_task_) data.active_pairs += a;
+    for (std::size_t a : touching_count_) data.active_pairs += a;
   }
 
   bool add_tangent(myodem::Context& ctx, myodem::TangentStiffness& k) override {
@@ -257,7 +287,8 @@ class SphereContact final : public myodem::Plugin {
   std::shared_ptr<ContactData> data_;
   double skin_m_ = 0.0;
   int threads_ = 1;
-  std::vector<std::size_t> active_per_task_;
+  std::vector<std::uint32_t> touching_;  // force(): positions in the list of the touching pairs, by task
+  std::vector<std::size_t> touching_begin_, touching_count_;
 };
 
 myodem::PluginDescriptor descriptor() {
