@@ -36,6 +36,8 @@ OdeContacts::~OdeContacts() { destroy(); }
 void OdeContacts::destroy() {
   if (top_) dSpaceDestroy(top_);  // cleanup mode destroys blocks and geoms
   top_ = nullptr;
+  if (probe_) dGeomDestroy(probe_);
+  probe_ = nullptr;
   blocks_.clear();
   geoms_.clear();
   block_geoms_.clear();
@@ -118,6 +120,7 @@ void OdeContacts::build(const Model& model) {
   for (int k = 0; k < 3; ++k) cells[k] = std::max(1, static_cast<int>(std::ceil(extent[k] / cell)));
   top_ = dHashSpaceCreate(nullptr);
   dSpaceSetCleanup(top_, 1);
+  probe_ = dCreateSphere(nullptr, max_radius + 1.5 * skin_);
   // hash levels from the block size (2^level cells)
   const int level = static_cast<int>(std::ceil(std::log2(std::max(cell, 1e-12))));
   dHashSpaceSetLevels(top_, level - 1, level + 2);
@@ -180,7 +183,7 @@ void OdeContacts::on_block_pair(dxGeom* a, dxGeom* b) {
 }
 
 void OdeContacts::on_local_block(dxGeom* a, dxGeom* b) {
-  // the re-queried geom against a block of the top space: its geoms
+  // the probe against a block of the top space: its geoms
   dxGeom* block = dGeomIsSpace(a) ? a : b;
   dxGeom* geom = dGeomIsSpace(a) ? b : a;
   ++collide_calls_;
@@ -197,17 +200,19 @@ std::size_t OdeContacts::find_pair(Index i, Index j) const {
 void OdeContacts::local_refresh(const Model& model, const std::vector<Index>& moved) {
   const State& s = model.state();
   // every moved geom at its present position first, then each asked of ODE
-  // with its sphere grown to r_i + 1.5 skin (the others' geoms are within
-  // skin/2 of their elements and have r_j + skin/2)
+  // through the probe, a sphere of r_i + 1.5 skin in no space (the others'
+  // geoms are within skin/2 of their elements and have r_j + skin/2). The
+  // probe leaves the spaces clean: a geom of theirs grown and shrunk for
+  // each query would make ODE recompute the top space's box every time.
   for (Index i : moved) dGeomSetPosition(geoms_[i], s.px[i], s.py[i], s.pz[i]);
   scratch_.clear();
   reach_skin_ = 1.5 * skin_;
   for (Index i : moved) {
-    dGeomID g = geoms_[i];
-    dGeomSphereSetRadius(g, s.radius[i] + reach_skin_);
+    dGeomSetData(probe_, reinterpret_cast<void*>(static_cast<std::uintptr_t>(i)));
+    dGeomSphereSetRadius(probe_, s.radius[i] + reach_skin_);
+    dGeomSetPosition(probe_, s.px[i], s.py[i], s.pz[i]);
     ++collide_calls_;
-    dSpaceCollide2(g, reinterpret_cast<dGeomID>(top_), this, &near_local_block);
-    dGeomSphereSetRadius(g, s.radius[i] + 0.5 * skin_);
+    dSpaceCollide2(probe_, reinterpret_cast<dGeomID>(top_), this, &near_local_block);
     ref_x_[i] = s.px[i];
     ref_y_[i] = s.py[i];
     ref_z_[i] = s.pz[i];
@@ -219,26 +224,27 @@ void OdeContacts::local_refresh(const Model& model, const std::vector<Index>& mo
   // stay: a pair listed too many only costs the force loop a test, and
   // finding them would cost a pass over the whole list each time)
   added_.clear();
+  added_at_.clear();
   for (const auto& [i, j] : scratch_) {
     const std::size_t k = find_pair(i, j);
-    if (k == first_.size() || first_[k] != i || second_[k] != j) added_.emplace_back(i, j);
+    if (k == first_.size() || first_[k] != i || second_[k] != j) {
+      added_.emplace_back(i, j);
+      added_at_.push_back(k);  // non-decreasing: scratch_ is sorted
+    }
   }
   if (!added_.empty()) {
-    // merged in from the back: only the pairs after the first new one move
-    std::size_t old_end = first_.size(), a = added_.size();
-    first_.resize(old_end + a);
-    second_.resize(old_end + a);
-    for (std::size_t w = old_end + a; a > 0;) {
-      --w;
-      if (old_end > 0 && std::make_pair(first_[old_end - 1], second_[old_end - 1]) > added_[a - 1]) {
-        --old_end;
-        first_[w] = first_[old_end];
-        second_[w] = second_[old_end];
-      } else {
-        --a;
-        first_[w] = added_[a].first;
-        second_[w] = added_[a].second;
-      }
+    // inserted from the back, the pairs between two insertion points moved
+    // as one block: only those after the first new one move
+    std::size_t end = first_.size();
+    first_.resize(end + added_.size());
+    second_.resize(end + added_.size());
+    for (std::size_t a = added_.size(); a-- > 0;) {
+      const std::size_t at = added_at_[a];
+      std::copy_backward(first_.begin() + at, first_.begin() + end, first_.begin() + end + a + 1);
+      std::copy_backward(second_.begin() + at, second_.begin() + end, second_.begin() + end + a + 1);
+      first_[at + a] = added_[a].first;
+      second_[at + a] = added_[a].second;
+      end = at;
     }
   }
   ++local_refreshes_;

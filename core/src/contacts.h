@@ -97,6 +97,7 @@ class OdeContacts : public ContactList {
   std::vector<Index> members_;         // the elements given to ODE (sorted)
   const Model* model_ = nullptr;
   dxSpace* top_ = nullptr;
+  dxGeom* probe_ = nullptr;  // local_refresh(): the sphere asked of ODE for a moved element
   std::vector<dxSpace*> blocks_;
   std::vector<dxGeom*> geoms_;
   std::vector<std::vector<dxGeom*>> block_geoms_;
@@ -119,6 +120,7 @@ class OdeContacts : public ContactList {
   Index local_ = -1;                    // the element a local refresh is asking about
   std::vector<Index> moved_;            // update(): the members moved skin/2
   std::vector<std::pair<Index, Index>> added_;  // local_refresh(): the pairs it adds
+  std::vector<std::size_t> added_at_;           // and where they go in the list
   std::uint64_t prunes_ = 0;
   std::size_t prune_above_ = 0;  // prune() when the list grows past this
 };
