@@ -23,8 +23,9 @@
   <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>
   <Param name="alpha_max" value="1" unit="1" doc="activation level"/>
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
-  <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
+  <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch (and after the ramp unless ramp_settle is given)"/>
   <Param name="ramp_duration" value="10" unit="s" doc="activation ramp (equation 2, dt)"/>
+  <Param name="ramp_settle" value="${settle}" unit="s" doc="hold time after the ramp (default: settle)"/>
   <Param name="ecm_modulus" value="0.1e6" unit="Pa" doc="ECM Young's modulus of both ECM families (the paper's 0.1 MPa)"/>
   <Param name="ecm_radius_ratio" value="1" unit="1" doc="section radius of both ECM families' springs / mean element radius (k = E pi (ratio r_mean)^2 / l0; the paper does not give the section): 1, GranOO's convention, uncalibrated; 0.84 gives the 400-fiber cylinder the paper's 37.3 N (xml_scenarios/README.md, 'A calibrated alternative')"/>
   <Param name="ecm_compression" value="10" unit="1" doc="ECM compression stiffness / tension stiffness, except along the fibers (Figure 6b branch 2; not given by the paper)"/>
@@ -66,7 +67,7 @@
 
   <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}"
         max_residual_force="${max_residual_force}" solver="${solver}" load_levels="${stretch_levels}" force_tolerance="${force_tolerance}" max_newton_iterations="${max_newton_iterations}" max_iterations="${max_iterations}"/>
-  <Step label="activate" duration="${ramp_duration}+${settle}" max_quasi_static="${max_quasi_static}"
+  <Step label="activate" duration="${ramp_duration}+${ramp_settle}" max_quasi_static="${max_quasi_static}"
         max_residual_force="${max_residual_force}" solver="${solver}" load_levels="${load_levels}" force_tolerance="${force_tolerance}" max_newton_iterations="${max_newton_iterations}" max_iterations="${max_iterations}"/>
 
   <SweepTable>
