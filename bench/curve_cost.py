@@ -16,6 +16,9 @@ wall time.
                        time steps a point; the residual force says how near
                        equilibrium it ends)
 
+  Every point runs with pictures=0 (no model.png, no VTK snapshots: 45 MB
+  and 0.8 s a point at the paper's resolution).
+
   --continuation   each point starts from its neighbour's passive state
                    (myodem sweep --continuation stretch), the stretch in one
                    load level; without it every point is stretched from the
@@ -99,6 +102,9 @@ def main():
                     "ramp_duration=0.1")
     else:
         protocol = ("mass_scaling=1e-5", "stretch_duration=0.01", "settle=0.05", "ramp_duration=0.1")
+    # no model picture or VTK snapshots in the points (45 MB and 0.8 s a
+    # point at the paper's resolution)
+    protocol += ("pictures=0",)
     for s in ("fibers=" + fibers, "element_radius=" + radius, "contact_skin=" + skin) + protocol + other:
         cmd += ["--set", s]
     for s in a.set:

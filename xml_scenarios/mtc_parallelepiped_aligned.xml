@@ -28,7 +28,8 @@
   <Param name="epimysium_modulus" value="0.1e6" unit="Pa" doc="epimysium Young's modulus (not given by the paper)"/>
   <Param name="contact_stiffness" value="100" unit="N/m" doc="fiber-fiber contact penalty stiffness (Figure 6b branch 3)"/>
   <Param name="contact_skin" value="0" unit="m" doc="Verlet skin of the contact list (0: 0.2 x the mean radius); one radius (3e-4) refreshes far less often in relaxation runs of the 400-fiber models (SphereContact README)"/>
-  <Param name="vtk_every" value="1000000000" unit="1" doc="steps between VTK snapshots (besides the start and each step's end)"/>
+  <Param name="pictures" value="1" unit="1" doc="1: write the model picture (model.png) and VTK snapshots (vtk/); 0: neither, for a sweep of many points (the 400-fiber pennate MTC: 45 MB and 0.8 s a point)"/>
+  <Param name="vtk_every" value="1000000000" unit="1" doc="with pictures: steps between VTK snapshots (besides the start and each step's end)"/>
   <Param name="damping" value="200" unit="1/s" doc="global viscous damping (2000, as for the single fiber, overdamps the soft fiber/ECM modes: the model then creeps to equilibrium for seconds)"/>
   <Param name="mass_scaling" value="0" unit="s" doc="raise masses so the stable time step is at least this (0: physical masses)"/>
   <Param name="max_quasi_static" value="0" unit="1" doc="fail a run whose kinetic/elastic energy exceeds this at a step's end (0: no check)"/>
@@ -56,8 +57,8 @@
   <ActiveFiberLaw family="fiber" alpha="alpha" fmax="0.3" lc_ratio="0.56"/>
   <PennationSensor name="pennation" axis="z"/>
   <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,kinetic_energy,elastic_energy,quasi_static,residual_force"/>
-  <VtkWriter folder="vtk" every="${vtk_every}"/>
-  <ModelPicture file="model.png" hide="epimysium" title="${title}"/>
+  <VtkWriter if="${pictures}" folder="vtk" every="${vtk_every}"/>
+  <ModelPicture if="${pictures}" file="model.png" hide="epimysium" title="${title}"/>
 
   <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"
         solver="${solver}" load_levels="${stretch_levels}" force_tolerance="${force_tolerance}" max_iterations="${max_iterations}"/>

@@ -421,6 +421,30 @@ TEST(SphereContact, ThreadsGiveTheOneThreadBits) {
       fz1 = s.fz;
       pairs1 = pairs;
       EXPECT_GT(pairs, 1000.0);
+      // the plugin (two passes, a block of pairs' forces computed at once)
+      // against one pair at a time in list order: the same bits
+      std::vector<double> rx(s.size(), 0.0), ry(s.size(), 0.0), rz(s.size(), 0.0);
+      std::size_t touching = 0;
+      for (std::size_t c = 0; c < contacts.size(); ++c) {
+        const Index i = contacts.first()[c], j = contacts.second()[c];
+        const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+        const double reach = s.radius[i] + s.radius[j];
+        const double d2 = dx * dx + dy * dy + dz * dz;
+        if (d2 >= reach * reach || d2 == 0.0) continue;
+        ++touching;
+        const double d = std::sqrt(d2);
+        const double scale = 500.0 * (reach - d) / d;
+        rx[i] -= scale * dx;
+        ry[i] -= scale * dy;
+        rz[i] -= scale * dz;
+        rx[j] += scale * dx;
+        ry[j] += scale * dy;
+        rz[j] += scale * dz;
+      }
+      EXPECT_EQ(pairs, static_cast<double>(touching));
+      std::size_t differ = 0;
+      for (std::size_t e = 0; e < s.size(); ++e) differ += s.fx[e] != rx[e] || s.fy[e] != ry[e] || s.fz[e] != rz[e];
+      EXPECT_EQ(differ, 0u);
       continue;
     }
     EXPECT_EQ(pairs, pairs1);

@@ -10,6 +10,7 @@
 // degrees. The ordering that does not hold yet (10 > 20 degrees) and the
 // paper's values are not asserted (xml_scenarios/README.md).
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <sstream>
 #include <string>
@@ -194,6 +195,33 @@ TEST(Architectures, PennateStructuredNumberingGivesTheSameForce) {
   test::TempDir slabs_dir{"pennate_slabs"};
   const double slabs = max_isometric("pennate_mtc.xml", overrides, 24, 0.754, slabs_dir, 2);
   EXPECT_NEAR(slabs, morton, 1e-6 * morton);
+}
+
+// pictures=0 leaves out each MTC scenario's model picture and VTK snapshots
+// (a sweep's points: 45 MB and 0.8 s a point at the paper's resolution);
+// the default writes both.
+TEST(Architectures, PicturesZeroWritesNoPictureNorSnapshots) {
+  test::TempDir dir{"pictures"};
+  for (const char* scenario : {"mtc_cylinder_angled.xml", "mtc_parallelepiped_aligned.xml",
+                               "mtc_parallelepiped_angled.xml", "pennate_mtc.xml"}) {
+    for (const char* pictures : {"0", "1"}) {
+      SCOPED_TRACE(std::string(scenario) + " pictures=" + pictures);
+      std::map<std::string, std::string> overrides = {{"fibers", "4"},          {"stretch_duration", "1e-6"},
+                                                      {"settle", "0"},          {"ramp_duration", "1e-6"},
+                                                      {"mass_scaling", "1e-6"}, {"pictures", pictures}};
+      if (std::string(scenario) == "pennate_mtc.xml") {
+        overrides["element_radius"] = "1e-3";
+        overrides["aponeurosis_layers"] = "1";
+        overrides["finger_length"] = "1";
+      }
+      const auto out = dir / (std::string(scenario) + pictures);
+      auto run = test::run_experiment(test::scenario(scenario), overrides, out);
+      ASSERT_EQ(run.record().status, "completed") << run.record().message;
+      const bool wanted = std::string(pictures) == "1";
+      EXPECT_EQ(std::filesystem::exists(out / "model.png"), wanted);
+      EXPECT_EQ(std::filesystem::exists(out / "vtk"), wanted);
+    }
+  }
 }
 
 // <Experiment force_paths>: the net force on a set, split by force plugin,
