@@ -48,8 +48,11 @@ const char* phase_name(Phase phase);
 
 // Candidate contact pairs, maintained by the host (Verlet list with a skin,
 // refreshed through ODE only when an element has moved more than half the
-// skin since the last refresh). Bonded pairs are never candidates. A pair
-// (first[k], second[k]) has first < second.
+// skin since the last refresh). Every pair that touches is listed; the list
+// may also hold pairs farther apart than r_i + r_j + skin (out to 2 skins:
+// the host drops them only now and then), so a plugin tests each pair's
+// distance. Bonded pairs are never candidates. The pairs are sorted by
+// (first, second), each once, first < second.
 class ContactList {
  public:
   virtual ~ContactList() = default;
