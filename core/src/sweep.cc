@@ -254,7 +254,6 @@ void empty_folder_but_its_lock(const fs::path& folder) {
   if (ec) throw Error(folder.string() + ": cannot empty: " + ec.message());
 }
 
-
 // What a sweep's sweep.json records: the experiment, the variable and its
 // values, the --set overrides and --continuation.
 nlohmann::ordered_json sweep_manifest(const SweepOptions& o) {

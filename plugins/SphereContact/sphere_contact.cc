@@ -227,12 +227,12 @@ class SphereContact final : public myodem::Plugin {
     // threads; Context::threads_for)
     const std::size_t n = s.size();
     const std::size_t tasks = static_cast<std::size_t>(threads_);
+    // task t's share of the list: [t np / T, (t + 1) np / T)
+    auto share_begin = [&](std::size_t t) { return t * np / tasks; };
     touching_.resize(np);
-    touching_begin_.resize(tasks);
     touching_count_.assign(tasks, 0);
     myodem::run_tasks(threads_, tasks, [&](std::size_t t) {
-      const std::size_t begin = t * np / tasks, end = (t + 1) * np / tasks;
-      touching_begin_[t] = begin;
+      const std::size_t begin = share_begin(t), end = share_begin(t + 1);
       touching_count_[t] =
           data.in_set.empty()
               ? find_touching<false>(first, second, nullptr, s, begin, end, touching_.data() + begin)
@@ -242,7 +242,7 @@ class SphereContact final : public myodem::Plugin {
       const Index begin = static_cast<Index>(t * n / tasks), end = static_cast<Index>((t + 1) * n / tasks);
       for (std::size_t part = 0; part < tasks; ++part)
         add_contact_forces(first, second,
-                           std::span<const std::uint32_t>(touching_.data() + touching_begin_[part], touching_count_[part]),
+                           std::span<const std::uint32_t>(touching_.data() + share_begin(part), touching_count_[part]),
                            data.config.stiffness, s, begin, end);
     });
     data.active_pairs = 0;
@@ -288,7 +288,7 @@ class SphereContact final : public myodem::Plugin {
   double skin_m_ = 0.0;
   int threads_ = 1;
   std::vector<std::uint32_t> touching_;  // force(): positions in the list of the touching pairs, by task
-  std::vector<std::size_t> touching_begin_, touching_count_;
+  std::vector<std::size_t> touching_count_;  // force(): touching pairs in each task's share
 };
 
 myodem::PluginDescriptor descriptor() {
