@@ -21,6 +21,11 @@ Index geom_index(dGeomID g) {
 void near_pair(void* data, dGeomID a, dGeomID b) { static_cast<OdeContacts*>(data)->on_pair(a, b); }
 void near_block(void* data, dGeomID a, dGeomID b) { static_cast<OdeContacts*>(data)->on_block_pair(a, b); }
 void near_local_block(void* data, dGeomID a, dGeomID b) { static_cast<OdeContacts*>(data)->on_local_block(a, b); }
+void near_group(void* data, dGeomID a, dGeomID b) { static_cast<OdeContacts*>(data)->on_group_pair(a, b); }
+
+// a group of blocks is a simple space of sublevel 1 in the top space; a
+// block, of sublevel 0 in its group, holds the geoms
+constexpr int kGroupSublevel = 1;
 
 bool boxes_overlap(const dReal* a, const dReal* b) {
   return a[0] <= b[1] && b[0] <= a[1] && a[2] <= b[3] && b[2] <= a[3] && a[4] <= b[5] && b[4] <= a[5];
@@ -39,6 +44,7 @@ void OdeContacts::destroy() {
   if (probe_) dGeomDestroy(probe_);
   probe_ = nullptr;
   blocks_.clear();
+  groups_.clear();
   geoms_.clear();
   block_geoms_.clear();
 }
@@ -115,25 +121,78 @@ void OdeContacts::build(const Model& model) {
     extent[k] = std::max(hi[k] - lo[k], 2.0 * max_radius);
     volume *= extent[k];
   }
-  const double cell = std::cbrt(volume / wanted_blocks);
+  // cubic cells of about block_size members each: the cell is shrunk
+  // until about wanted_blocks of them hold members (a slanted or thin
+  // model leaves most of its bounding box empty)
   int cells[3];
-  for (int k = 0; k < 3; ++k) cells[k] = std::max(1, static_cast<int>(std::ceil(extent[k] / cell)));
+  auto cell_of = [&](Index i, double size, int* c) {
+    const double p[3] = {s.px[i], s.py[i], s.pz[i]};
+    for (int k = 0; k < 3; ++k) c[k] = std::min(static_cast<int>((p[k] - lo[k]) / size), cells[k] - 1);
+  };
+  auto occupied = [&](double size, int group) {  // cells (of group^3 cells) holding members
+    int dims[3];
+    for (int k = 0; k < 3; ++k) dims[k] = (cells[k] + group - 1) / group;
+    std::vector<std::uint8_t> used(static_cast<std::size_t>(dims[0]) * dims[1] * dims[2], 0);
+    std::size_t count = 0;
+    for (Index i : members_) {
+      int c[3];
+      cell_of(i, size, c);
+      const std::size_t id =
+          (static_cast<std::size_t>(c[2] / group) * dims[1] + c[1] / group) * dims[0] + c[0] / group;
+      count += used[id] == 0;
+      used[id] = 1;
+    }
+    return count;
+  };
+  auto set_cells = [&](double size) {
+    for (int k = 0; k < 3; ++k) cells[k] = std::max(1, static_cast<int>(std::ceil(extent[k] / size)));
+  };
+  double cell = std::cbrt(volume / wanted_blocks);
+  set_cells(cell);
+  for (int round = 0; round < 4; ++round) {
+    const double used = static_cast<double>(occupied(cell, 1));
+    if (used > 0.8 * wanted_blocks) break;  // within 20%
+    const double finer = cell * std::cbrt(used / wanted_blocks);
+    double count = 1.0;  // the finer grid's cells: at most 8 a member
+    for (int k = 0; k < 3; ++k) count *= std::max(1.0, std::ceil(extent[k] / finer));
+    if (count > 8.0 * static_cast<double>(members_.size())) break;
+    cell = finer;
+    set_cells(cell);
+  }
+  // groups of blocks: per_group^3 cells of blocks each, about
+  // sqrt(blocks) groups holding blocks (ODE's collide2 against a space
+  // tests each of its geoms: a query then tests the groups, the blocks of
+  // the groups it meets, the geoms of the blocks it meets)
+  const double blocks_used = static_cast<double>(occupied(cell, 1));
+  int per_group = 1;
+  while (per_group < 16 && static_cast<double>(occupied(cell, per_group)) > std::sqrt(blocks_used)) ++per_group;
+  int group_cells[3];
+  for (int k = 0; k < 3; ++k) group_cells[k] = (cells[k] + per_group - 1) / per_group;
   top_ = dHashSpaceCreate(nullptr);
   dSpaceSetCleanup(top_, 1);
-  probe_ = dCreateSphere(nullptr, max_radius + 1.5 * skin_);
-  // hash levels from the block size (2^level cells)
-  const int level = static_cast<int>(std::ceil(std::log2(std::max(cell, 1e-12))));
+  probe_ = dCreateSphere(nullptr, max_radius + 0.5 * skin_);
+  // hash levels from the group size (2^level cells)
+  const int level = static_cast<int>(std::ceil(std::log2(std::max(per_group * cell, 1e-12))));
   dHashSpaceSetLevels(top_, level - 1, level + 2);
   std::vector<int> block_of_cell(static_cast<std::size_t>(cells[0]) * cells[1] * cells[2], -1);
+  std::vector<int> group_of_cell(static_cast<std::size_t>(group_cells[0]) * group_cells[1] * group_cells[2], -1);
   geoms_.assign(n, nullptr);
   for (Index i : members_) {
     int c[3];
-    const double p[3] = {s.px[i], s.py[i], s.pz[i]};
-    for (int k = 0; k < 3; ++k)
-      c[k] = std::clamp(static_cast<int>((p[k] - lo[k]) / extent[k] * cells[k]), 0, cells[k] - 1);
+    cell_of(i, cell, c);
     const std::size_t id = (static_cast<std::size_t>(c[2]) * cells[1] + c[1]) * cells[0] + c[0];
     if (block_of_cell[id] < 0) {
-      dSpaceID block = dSimpleSpaceCreate(top_);
+      const std::size_t gid =
+          (static_cast<std::size_t>(c[2] / per_group) * group_cells[1] + c[1] / per_group) * group_cells[0] +
+          c[0] / per_group;
+      if (group_of_cell[gid] < 0) {
+        dSpaceID group = dSimpleSpaceCreate(top_);
+        dSpaceSetCleanup(group, 1);
+        dSpaceSetSublevel(group, kGroupSublevel);
+        group_of_cell[gid] = static_cast<int>(groups_.size());
+        groups_.push_back(group);
+      }
+      dSpaceID block = dSimpleSpaceCreate(groups_[group_of_cell[gid]]);
       dSpaceSetCleanup(block, 1);
       block_of_cell[id] = static_cast<int>(blocks_.size());
       blocks_.push_back(block);
@@ -150,8 +209,8 @@ void OdeContacts::on_pair(dxGeom* a, dxGeom* b) {
   const Index i = geom_index(a), j = geom_index(b);
   if (i == j) return;  // a local refresh's element meets itself in its block
   const State& s = model_->state();
-  const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
-  const double reach = s.radius[i] + s.radius[j] + reach_skin_;
+  const double dx = ref_x_[j] - ref_x_[i], dy = ref_y_[j] - ref_y_[i], dz = ref_z_[j] - ref_z_[i];
+  const double reach = s.radius[i] + s.radius[j] + skin_;
   if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
   if (std::binary_search(bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i]),
                          bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i + 1]), j))
@@ -183,11 +242,19 @@ void OdeContacts::on_block_pair(dxGeom* a, dxGeom* b) {
 }
 
 void OdeContacts::on_local_block(dxGeom* a, dxGeom* b) {
-  // the probe against a block of the top space: its geoms
-  dxGeom* block = dGeomIsSpace(a) ? a : b;
+  // the probe against a group of the top space (then its blocks) or a
+  // block of a group (then its geoms)
+  dxGeom* space = dGeomIsSpace(a) ? a : b;
   dxGeom* geom = dGeomIsSpace(a) ? b : a;
   ++collide_calls_;
-  dSpaceCollide2(geom, block, this, &near_pair);
+  const bool group = dSpaceGetSublevel(reinterpret_cast<dSpaceID>(space)) == kGroupSublevel;
+  dSpaceCollide2(geom, space, this, group ? &near_local_block : &near_pair);
+}
+
+void OdeContacts::on_group_pair(dxGeom* a, dxGeom* b) {
+  // two groups whose boxes overlap: their blocks whose boxes overlap
+  ++collide_calls_;
+  dSpaceCollide2(a, b, this, &near_block);
 }
 
 std::size_t OdeContacts::find_pair(Index i, Index j) const {
@@ -199,25 +266,26 @@ std::size_t OdeContacts::find_pair(Index i, Index j) const {
 
 void OdeContacts::local_refresh(const Model& model, const std::vector<Index>& moved) {
   const State& s = model.state();
-  // every moved geom at its present position first, then each asked of ODE
-  // through the probe, a sphere of r_i + 1.5 skin in no space (the others'
-  // geoms are within skin/2 of their elements and have r_j + skin/2). The
-  // probe leaves the spaces clean: a geom of theirs grown and shrunk for
-  // each query would make ODE recompute the top space's box every time.
-  for (Index i : moved) dGeomSetPosition(geoms_[i], s.px[i], s.py[i], s.pz[i]);
-  scratch_.clear();
-  reach_skin_ = 1.5 * skin_;
+  // every moved element's reference (and geom) at its present position
+  // first, then each asked of ODE through the probe, a sphere of its geom's
+  // size in no space: the geoms that overlap it, filtered by on_pair to the
+  // pairs within r_i + r_j + skin at the references. (The probe keeps the
+  // spaces clean: resizing a geom of theirs for each query made ODE
+  // recompute the top space's box every time.)
   for (Index i : moved) {
-    dGeomSetData(probe_, reinterpret_cast<void*>(static_cast<std::uintptr_t>(i)));
-    dGeomSphereSetRadius(probe_, s.radius[i] + reach_skin_);
-    dGeomSetPosition(probe_, s.px[i], s.py[i], s.pz[i]);
-    ++collide_calls_;
-    dSpaceCollide2(probe_, reinterpret_cast<dGeomID>(top_), this, &near_local_block);
     ref_x_[i] = s.px[i];
     ref_y_[i] = s.py[i];
     ref_z_[i] = s.pz[i];
+    dGeomSetPosition(geoms_[i], s.px[i], s.py[i], s.pz[i]);
   }
-  reach_skin_ = skin_;
+  scratch_.clear();
+  for (Index i : moved) {
+    dGeomSetData(probe_, reinterpret_cast<void*>(static_cast<std::uintptr_t>(i)));
+    dGeomSphereSetRadius(probe_, s.radius[i] + 0.5 * skin_);
+    dGeomSetPosition(probe_, s.px[i], s.py[i], s.pz[i]);
+    ++collide_calls_;
+    dSpaceCollide2(probe_, reinterpret_cast<dGeomID>(top_), this, &near_local_block);
+  }
   std::sort(scratch_.begin(), scratch_.end());
   scratch_.erase(std::unique(scratch_.begin(), scratch_.end()), scratch_.end());
   // the pairs found that are not listed yet (a moved element's old pairs
@@ -253,18 +321,17 @@ void OdeContacts::local_refresh(const Model& model, const std::vector<Index>& mo
 }
 
 void OdeContacts::prune(const Model& model) {
-  // Drops the pairs more than r_i + r_j + 2 skin apart. Each element is
-  // within skin/2 of its reference now and stays so until it is asked of
-  // ODE again, so it moves less than a skin from here until then: such a
-  // pair cannot touch before one of its elements is asked again (a full or
-  // a local refresh, which finds it anew if it comes within reach).
+  // Drops the pairs whose references are r_i + r_j + skin apart or more:
+  // each element stays within skin/2 of its reference until it is asked of
+  // ODE again, so such a pair cannot touch before one of its elements is
+  // asked again (a full or a local refresh, which lists it anew if their
+  // references come within reach).
   const State& s = model.state();
-  const double reach_skin = 2.0 * skin_;
   std::size_t w = 0;
   for (std::size_t k = 0; k < first_.size(); ++k) {
     const Index i = first_[k], j = second_[k];
-    const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
-    const double reach = s.radius[i] + s.radius[j] + reach_skin;
+    const double dx = ref_x_[j] - ref_x_[i], dy = ref_y_[j] - ref_y_[i], dz = ref_z_[j] - ref_z_[i];
+    const double reach = s.radius[i] + s.radius[j] + skin_;
     first_[w] = i;
     second_[w] = j;
     w += dx * dx + dy * dy + dz * dz < reach * reach;
@@ -285,13 +352,20 @@ void OdeContacts::refresh(const Model& model) {
   if (!enabled()) return;
   if (!top_ || stale_ || model_ != &model || geoms_.size() != model.element_count()) build(model);
   stale_ = false;
-  reach_skin_ = skin_;
   const State& s = model.state();
-  // push positions into ODE only now, just before a detection
+  // the references are the present positions; pushed into ODE only now,
+  // just before a detection
+  ref_x_ = s.px;
+  ref_y_ = s.py;
+  ref_z_ = s.pz;
   for (Index i : members_) dGeomSetPosition(geoms_[i], s.px[i], s.py[i], s.pz[i]);
   scratch_.clear();
   ++collide_calls_;
-  dSpaceCollide(top_, this, &near_block);
+  dSpaceCollide(top_, this, &near_group);
+  for (dSpaceID group : groups_) {
+    ++collide_calls_;
+    dSpaceCollide(group, this, &near_block);
+  }
   for (dSpaceID block : blocks_) {
     ++collide_calls_;
     dSpaceCollide(block, this, &near_pair);
@@ -304,9 +378,6 @@ void OdeContacts::refresh(const Model& model) {
     first_[k] = scratch_[k].first;
     second_[k] = scratch_[k].second;
   }
-  ref_x_ = s.px;
-  ref_y_ = s.py;
-  ref_z_ = s.pz;
   ++refreshes_;
   set_prune_limit();
 }
@@ -369,7 +440,7 @@ void OdeContacts::update(const Model& model, int threads) {
 
 std::size_t OdeContacts::memory_bytes() const {
   // geoms (ODE sphere ~ 200 B), our arrays, the bonded-pair set
-  return members_.size() * 200 + geoms_.size() * sizeof(void*) + blocks_.size() * 300 + ref_x_.size() * 3 * sizeof(double) +
+  return members_.size() * 200 + geoms_.size() * sizeof(void*) + (blocks_.size() + groups_.size()) * 300 + ref_x_.size() * 3 * sizeof(double) +
          (first_.capacity() + second_.capacity() + bond_neighbor_.capacity()) * sizeof(Index) +
          bond_offset_.capacity() * sizeof(std::size_t);
 }

@@ -1,33 +1,39 @@
 // Contact candidates through ODE: nested spaces and a Verlet list.
 //
-// Each element is an ODE sphere geom inflated by half the skin. Geoms are
-// grouped in blocks of about `block_size` spatially close elements; each
-// block is a dSimpleSpace inside one top-level dHashSpace. One flat hash
-// space would allocate an n x n bit matrix on every dSpaceCollide
-// (README.md, "How it works"); with blocks, the top-level space holds only
-// n/block_size geoms. For a pair of overlapping blocks only the geoms whose
-// box overlaps the other block's box are passed to dSpaceCollide2.
+// Each element is an ODE sphere geom inflated by half the skin, at its
+// reference position (where it was when ODE was last asked about it).
+// Geoms are grouped in blocks of about `block_size` spatially close
+// elements (the cells of a grid, refined until about members / block_size
+// cells hold members: a slanted muscle leaves most of its bounding box
+// empty), each block a dSimpleSpace; the blocks in groups of about
+// sqrt(blocks) blocks, each group a dSimpleSpace inside one top-level
+// dHashSpace. One flat hash space would allocate an n x n bit matrix on
+// every dSpaceCollide (README.md, "How it works"), and ODE's collide2 of a
+// geom against a space tests each of the space's geoms in turn: asked
+// about one element, ODE tests the groups, the blocks of the groups its
+// geom meets and the geoms of the blocks it meets. For a pair of
+// overlapping blocks only the geoms whose box overlaps the other block's
+// box are passed to dSpaceCollide2.
 //
-// The candidate list holds every unbonded pair closer than r_i + r_j + skin.
-// It stays valid (every touching pair is in it) until an element has moved
-// more than skin/2 since the refresh; only then is ODE called again.
+// The candidate list holds every unbonded pair whose references are closer
+// than r_i + r_j + skin. It stays valid (every touching pair is in it)
+// while every element is within skin/2 of its reference: two elements then
+// are at most a skin closer than their references. Only then is ODE called
+// again.
 //
-// When only a few elements have moved that far (a loose element rattling
-// among its neighbours while the rest stay put: a shortened fiber's popped
-// spring), only those are asked of ODE again ("local refresh"): each one's
-// pairs out to r_i + r_j + 1.5 skin are found anew and added to the list
-// where missing, and its reference position becomes the present one. That
-// reach keeps the list valid: every other element is within skin/2 of its
-// own reference, so it moves less than a skin between any two moments since
-// then, and the re-queried one less than skin/2 from its new reference.
-// Its old pairs stay listed (removing them would cost a pass over the list
-// each time); once local refreshes have grown the list by a quarter, a pass
-// drops the pairs farther apart than r_i + r_j + 2 skin, which cannot
-// touch before one of their elements is asked of ODE again ("prune"). A pair
-// listed by a local refresh or kept by a prune and not by a full refresh is
-// farther apart than its contact distance, so the forces are the same
-// (SphereContact sums the list in its sorted order and skips the pairs that
-// do not touch).
+// When only a few elements have moved that far (loose elements rattling
+// among their neighbours, a fiber's elements sliding past the next fiber's
+// while the rest stay put), only those are asked of ODE again ("local
+// refresh"): each one's reference becomes its present position, and its
+// pairs within r_i + r_j + skin at the references are found anew and added
+// to the list where missing, which keeps it valid. Its old pairs stay
+// listed (removing them would cost a pass over the list each time); once
+// local refreshes have grown the list by a quarter, a pass drops the pairs
+// whose references are out of that reach ("prune"). A pair listed by a
+// local refresh or kept until a prune and not by a full refresh does not
+// touch, so the forces are the same (SphereContact sums the list in its
+// sorted order and skips the pairs that do not touch). Each listed pair is
+// closer than r_i + r_j + 2 skin at present positions.
 #pragma once
 
 #include <cstdint>
@@ -42,7 +48,7 @@ namespace myodem {
 
 class OdeContacts : public ContactList {
  public:
-  explicit OdeContacts(std::size_t block_size = 32);
+  explicit OdeContacts(std::size_t block_size = 16);
   ~OdeContacts() override;
   OdeContacts(const OdeContacts&) = delete;
   OdeContacts& operator=(const OdeContacts&) = delete;
@@ -55,6 +61,8 @@ class OdeContacts : public ContactList {
 
   bool enabled() const { return skin_ > 0.0; }
   std::size_t member_count() const { return members_.size(); }  // elements ODE sees (after a refresh)
+  std::size_t block_count() const { return blocks_.size(); }    // simple spaces of geoms
+  std::size_t group_count() const { return groups_.size(); }    // simple spaces of blocks
   double skin() const { return skin_; }
 
   // Refreshes the candidates if needed (first call: builds the spaces).
@@ -80,6 +88,7 @@ class OdeContacts : public ContactList {
   void on_pair(dxGeom* a, dxGeom* b);
   void on_block_pair(dxGeom* a, dxGeom* b);
   void on_local_block(dxGeom* a, dxGeom* b);
+  void on_group_pair(dxGeom* a, dxGeom* b);
 
  private:
   void build(const Model& model);
@@ -99,6 +108,7 @@ class OdeContacts : public ContactList {
   dxSpace* top_ = nullptr;
   dxGeom* probe_ = nullptr;  // local_refresh(): the sphere asked of ODE for a moved element
   std::vector<dxSpace*> blocks_;
+  std::vector<dxSpace*> groups_;  // the top space's: simple spaces of blocks
   std::vector<dxGeom*> geoms_;
   std::vector<std::vector<dxGeom*>> block_geoms_;
   // bonded pairs are never candidates: element i's bonded neighbours are
@@ -116,7 +126,6 @@ class OdeContacts : public ContactList {
   std::uint64_t local_refreshes_ = 0, requeried_ = 0;
   std::size_t local_limit_ = 0;
   bool local_limit_set_ = false;
-  double reach_skin_ = 0.0;             // on_pair's reach beyond r_i + r_j: the skin, 1.5 skin locally
   Index local_ = -1;                    // the element a local refresh is asking about
   std::vector<Index> moved_;            // update(): the members moved skin/2
   std::vector<std::pair<Index, Index>> added_;  // local_refresh(): the pairs it adds

@@ -178,6 +178,8 @@ void write_run_json(const fs::path& file, const Experiment& experiment, const Ru
                    {"requeried_elements", record.contact_requeried},
                    {"prunes", record.contact_prunes},
                    {"candidates", record.contact_candidates},
+                   {"blocks", record.contact_blocks},
+                   {"groups", record.contact_groups},
                    {"memory_bytes", record.contact_memory_bytes}};
   j["outputs"] = record.outputs;
   // write to a temporary file, then rename: a crash never leaves half a file

@@ -120,6 +120,8 @@ void Simulation::write_run_json() {
   record_.contact_requeried = contacts_.requeried();
   record_.contact_prunes = contacts_.prunes();
   record_.contact_candidates = contacts_.size();
+  record_.contact_blocks = contacts_.block_count();
+  record_.contact_groups = contacts_.group_count();
   record_.contact_memory_bytes = contacts_.memory_bytes();
   myodem::write_run_json(options_.run_dir / "run.json", experiment_, options_, record_);
 }

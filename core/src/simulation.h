@@ -85,6 +85,7 @@ struct RunRecord {
   std::uint64_t contact_local_refreshes = 0, contact_requeried = 0;  // OdeContacts::local_refresh
   std::uint64_t contact_prunes = 0;                                   // OdeContacts::prune
   std::size_t contact_candidates = 0;
+  std::size_t contact_blocks = 0, contact_groups = 0;  // OdeContacts' simple spaces of geoms, of blocks
   std::size_t contact_memory_bytes = 0;
   std::size_t elements = 0, bonds = 0;
   int threads = 1;            // threads the run used

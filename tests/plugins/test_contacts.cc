@@ -14,7 +14,10 @@
 namespace myodem {
 namespace {
 
-std::set<std::pair<Index, Index>> brute_force(const Model& model, double skin) {
+// the unbonded pairs closer than r_i + r_j + skin with the elements at x, y, z
+std::set<std::pair<Index, Index>> brute_force_at(const Model& model, const std::vector<double>& x,
+                                                 const std::vector<double>& y, const std::vector<double>& z,
+                                                 double skin) {
   std::set<std::uint64_t> bonded;
   for (const auto& name : model.bond_family_names()) {
     const auto& f = model.find_bond_family(name);
@@ -25,12 +28,17 @@ std::set<std::pair<Index, Index>> brute_force(const Model& model, double skin) {
   std::set<std::pair<Index, Index>> pairs;
   for (Index i = 0; i < s.size(); ++i)
     for (Index j = i + 1; j < s.size(); ++j) {
-      const double dx = s.px[j] - s.px[i], dy = s.py[j] - s.py[i], dz = s.pz[j] - s.pz[i];
+      const double dx = x[j] - x[i], dy = y[j] - y[i], dz = z[j] - z[i];
       const double reach = s.radius[i] + s.radius[j] + skin;
       if (dx * dx + dy * dy + dz * dz < reach * reach && !bonded.count((std::uint64_t(i) << 32) | j))
         pairs.insert({i, j});
     }
   return pairs;
+}
+
+std::set<std::pair<Index, Index>> brute_force(const Model& model, double skin) {
+  const State& s = model.state();
+  return brute_force_at(model, s.px, s.py, s.pz, skin);
 }
 
 std::set<std::pair<Index, Index>> listed(const OdeContacts& c) {
@@ -57,18 +65,54 @@ void random_model(Model& model, std::mt19937_64& rng) {
   for (Index i = 0; i + 1 < 3000; i += 7) model.add_bond("b", i, i + 1);
 }
 
+// Every block size (one element a block to all in one) gives the same
+// list: blocks in groups, groups in the top space.
 TEST(OdeContacts, CandidatesEqualBruteForceAndExcludeBonds) {
   std::mt19937_64 rng(42);
   Model model;
   random_model(model, rng);
-  OdeContacts contacts(32);
   const double skin = 0.2e-3;
-  contacts.require(skin);
-  contacts.refresh(model);
   const auto expected = brute_force(model, skin);
   ASSERT_GT(expected.size(), 100u);
-  EXPECT_EQ(listed(contacts), expected);
-  EXPECT_GT(contacts.collide_calls(), 0u);
+  for (std::size_t block_size : {1, 4, 16, 32, 200, 5000}) {
+    SCOPED_TRACE("block size " + std::to_string(block_size));
+    OdeContacts contacts(block_size);
+    contacts.require(skin);
+    contacts.refresh(model);
+    EXPECT_EQ(listed(contacts), expected);
+    EXPECT_TRUE(strictly_sorted(contacts));
+    EXPECT_GT(contacts.collide_calls(), 0u);
+    EXPECT_GE(contacts.group_count(), 1u);
+    EXPECT_LE(contacts.group_count(), contacts.block_count());
+  }
+}
+
+// A thin slab at 20 degrees to its long axis, as a pennate muscle's fibers
+// (most of its bounding box empty): the grid is refined until the blocks
+// hold about block_size elements each (a grid over the bounding box gave a
+// fifth of the blocks, up to 237 elements each in the pennate MTC), and
+// about sqrt(blocks) groups hold them. The list is still the brute force's.
+TEST(OdeContacts, BlocksHoldAboutBlockSizeElementsInASlantedSlab) {
+  std::mt19937_64 rng(3);
+  Model model;
+  const auto mat = model.material("m", 1000.0);
+  std::uniform_real_distribution<double> along(0.0, 0.06), across(0.0, 0.006), thick(0.0, 0.001);
+  const double c = std::cos(20.0 * M_PI / 180.0), sn = std::sin(20.0 * M_PI / 180.0);
+  for (int k = 0; k < 4000; ++k) {
+    const double u = along(rng), w = thick(rng);
+    model.add_sphere(u * c - w * sn, across(rng), u * sn + w * c, 0.25e-3, mat);
+  }
+  const double skin = 0.1e-3;
+  OdeContacts contacts(16);
+  contacts.require(skin);
+  contacts.refresh(model);
+  EXPECT_EQ(listed(contacts), brute_force(model, skin));
+  const double wanted = 4000.0 / 16.0;
+  EXPECT_GT(static_cast<double>(contacts.block_count()), 0.6 * wanted);
+  EXPECT_LT(static_cast<double>(contacts.block_count()), 1.6 * wanted);
+  const double groups = static_cast<double>(contacts.group_count());
+  EXPECT_GT(groups, 0.4 * std::sqrt(static_cast<double>(contacts.block_count())));
+  EXPECT_LT(groups, 2.5 * std::sqrt(static_cast<double>(contacts.block_count())));
 }
 
 TEST(OdeContacts, ARequestedSetGivesOnlyItsPairs) {
@@ -136,8 +180,9 @@ TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
   }
   EXPECT_GT(far_before, 0u);
   // element 0 at 0.51 skin from where the list was made: a local refresh
-  // (one element of 3,000 moved): its pairs found again out to 1.5 skin and
-  // added to those it had, the others' kept
+  // (one element of 3,000 moved): its reference is now where it is, the
+  // others' where the list was made; its pairs within r_i + r_j + skin at the
+  // references are added to those it had, the others' kept
   s.px[0] = x0[0] + 0.51 * skin * ux[0];
   s.py[0] = y0[0] + 0.51 * skin * uy[0];
   s.pz[0] = z0[0] + 0.51 * skin * uz[0];
@@ -148,9 +193,14 @@ TEST(OdeContacts, RefreshesOnlyAfterHalfTheSkinAndStaysComplete) {
   EXPECT_EQ(contacts.requeried(), 1u);
   {
     const auto now = listed(contacts);
+    std::vector<double> rx = x0, ry = y0, rz = z0;  // the references
+    rx[0] = s.px[0];
+    ry[0] = s.py[0];
+    rz[0] = s.pz[0];
     std::set<std::pair<Index, Index>> of_0_wide, others_before, others_now;
-    for (const auto& p : brute_force(model, 1.5 * skin))
+    for (const auto& p : brute_force_at(model, rx, ry, rz, skin))
       if (p.first == 0) of_0_wide.insert(p);
+    ASSERT_FALSE(of_0_wide.empty());
     for (const auto& p : before_local)
       if (p.first != 0) others_before.insert(p);
     std::set<std::pair<Index, Index>> of_0_now, of_0_both = of_0_wide;
@@ -257,9 +307,10 @@ TEST(OdeContacts, LocalRefreshesKeepEveryTouchingPair) {
 // Wanderers: 300 of 3000 elements in a random walk of 0.6 skin a move
 // among others that drift (each move a local refresh), so that they keep meeting new
 // neighbours and their old pairs pile up in the list until a prune drops
-// those gone beyond r_i + r_j + 2 skin. The list stays complete, sorted and
+// those whose references are out of reach. The list stays complete, sorted and
 // free of bonded pairs throughout, and right after each prune holds no pair
-// farther apart than that.
+// farther apart than r_i + r_j + 2 skin (each element within skin/2 of its
+// reference, the references within r_i + r_j + skin).
 TEST(OdeContacts, PrunesThePairsGoneOutOfReachAndStaysComplete) {
   std::mt19937_64 rng(5);
   Model model;
@@ -306,13 +357,14 @@ TEST(OdeContacts, PrunesThePairsGoneOutOfReachAndStaysComplete) {
   EXPECT_GE(checked_prunes, 1u);
 }
 
-// Why a local refresh looks out to 1.5 skin: element k, not asked again,
-// may be half a skin from its reference on the far side when i is
+// Why a local refresh measures at the references: element k, not asked
+// again, may be half a skin from its reference on the far side when i is
 // re-queried, and half a skin on the near side later (a skin closer), while
 // i closes half a skin more. Two spheres, r = 0.4 mm, skin 0.2 mm, 1.63 skin
 // apart: i moves towards k in two local refreshes while k backs off and
-// comes back; the pair, 1.1 skin apart at i's second refresh, then touches
-// (a list made out to 1 skin there would have missed it).
+// comes back; at i's second refresh they are 1.1 skin apart, their
+// references 0.61 skin, so the pair is listed, and then touches (a list
+// made out to 1 skin at the present positions would have missed it).
 TEST(OdeContacts, ALocalRefreshFindsPairsThatCloseAfterIt) {
   Model model;
   const auto mat = model.material("m", 1000.0);
