@@ -118,7 +118,7 @@ void OdeContacts::build(const Model& model) {
   double extent[3];
   double volume = 1.0;
   for (int k = 0; k < 3; ++k) {
-    extent[k] = std::max(hi[k] - lo[k], 2.0 * max_radius);
+    extent[k] = std::max(hi[k] - lo[k], 2.0 * max_radius + skin_);  // > 0: a flat or one-point set too
     volume *= extent[k];
   }
   // cubic cells of about block_size members each: the cell is shrunk

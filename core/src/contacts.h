@@ -126,7 +126,6 @@ class OdeContacts : public ContactList {
   std::uint64_t local_refreshes_ = 0, requeried_ = 0;
   std::size_t local_limit_ = 0;
   bool local_limit_set_ = false;
-  Index local_ = -1;                    // the element a local refresh is asking about
   std::vector<Index> moved_;            // update(): the members moved skin/2
   std::vector<std::pair<Index, Index>> added_;  // local_refresh(): the pairs it adds
   std::vector<std::size_t> added_at_;           // and where they go in the list

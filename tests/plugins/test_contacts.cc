@@ -115,6 +115,36 @@ TEST(OdeContacts, BlocksHoldAboutBlockSizeElementsInASlantedSlab) {
   EXPECT_LT(groups, 2.5 * std::sqrt(static_cast<double>(contacts.block_count())));
 }
 
+// Degenerate sets: no element, one, two at the same point (a bounding
+// box of no volume): the spaces are built and the lists are right.
+TEST(OdeContacts, NoneOneOrCoincidentElementsGiveAValidList) {
+  const double skin = 0.1e-3;
+  {
+    Model model;
+    OdeContacts contacts;
+    contacts.require(skin);
+    contacts.update(model);
+    EXPECT_EQ(contacts.size(), 0u);
+  }
+  Model model;
+  const auto mat = model.material("m", 1000.0);
+  model.add_sphere(0.0, 0.0, 0.0, 0.5e-3, mat);
+  {
+    OdeContacts contacts;
+    contacts.require(skin);
+    contacts.update(model);
+    EXPECT_EQ(contacts.size(), 0u);
+    EXPECT_EQ(contacts.block_count(), 1u);
+  }
+  model.add_sphere(0.0, 0.0, 0.0, 0.5e-3, mat);
+  OdeContacts contacts;
+  contacts.require(skin);
+  contacts.update(model);
+  ASSERT_EQ(contacts.size(), 1u);
+  EXPECT_EQ(contacts.first()[0], 0);
+  EXPECT_EQ(contacts.second()[0], 1);
+}
+
 TEST(OdeContacts, ARequestedSetGivesOnlyItsPairs) {
   std::mt19937_64 rng(11);
   Model model;
