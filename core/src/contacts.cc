@@ -127,7 +127,10 @@ void OdeContacts::build(const Model& model) {
   int cells[3];
   auto cell_of = [&](Index i, double size, int* c) {
     const double p[3] = {s.px[i], s.py[i], s.pz[i]};
-    for (int k = 0; k < 3; ++k) c[k] = std::min(static_cast<int>((p[k] - lo[k]) / size), cells[k] - 1);
+    for (int k = 0; k < 3; ++k) {  // clamped before the cast (a NaN position: cell 0)
+      const double v = (p[k] - lo[k]) / size;
+      c[k] = v > 0.0 ? static_cast<int>(std::min(v, static_cast<double>(cells[k] - 1))) : 0;
+    }
   };
   auto occupied = [&](double size, int group) {  // cells (of group^3 cells) holding members
     int dims[3];
