@@ -46,7 +46,6 @@ void OdeContacts::destroy() {
   blocks_.clear();
   groups_.clear();
   geoms_.clear();
-  block_geoms_.clear();
 }
 
 void OdeContacts::require(double skin_m) {
@@ -199,22 +198,17 @@ void OdeContacts::build(const Model& model) {
       dSpaceSetCleanup(block, 1);
       block_of_cell[id] = static_cast<int>(blocks_.size());
       blocks_.push_back(block);
-      block_geoms_.emplace_back();
     }
     dGeomID g = dCreateSphere(blocks_[block_of_cell[id]], s.radius[i] + 0.5 * skin_);
     dGeomSetData(g, reinterpret_cast<void*>(static_cast<std::uintptr_t>(i)));
     geoms_[i] = g;
-    block_geoms_[block_of_cell[id]].push_back(g);
   }
 }
 
 void OdeContacts::on_pair(dxGeom* a, dxGeom* b) {
   const Index i = geom_index(a), j = geom_index(b);
   if (i == j) return;  // a local refresh's element meets itself in its block
-  const State& s = model_->state();
-  const double dx = ref_x_[j] - ref_x_[i], dy = ref_y_[j] - ref_y_[i], dz = ref_z_[j] - ref_z_[i];
-  const double reach = s.radius[i] + s.radius[j] + skin_;
-  if (dx * dx + dy * dy + dz * dz >= reach * reach) return;
+  if (!references_within_reach(model_->state(), i, j)) return;
   if (std::binary_search(bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i]),
                          bond_neighbor_.begin() + static_cast<std::ptrdiff_t>(bond_offset_[i + 1]), j))
     return;
@@ -333,11 +327,9 @@ void OdeContacts::prune(const Model& model) {
   std::size_t w = 0;
   for (std::size_t k = 0; k < first_.size(); ++k) {
     const Index i = first_[k], j = second_[k];
-    const double dx = ref_x_[j] - ref_x_[i], dy = ref_y_[j] - ref_y_[i], dz = ref_z_[j] - ref_z_[i];
-    const double reach = s.radius[i] + s.radius[j] + skin_;
     first_[w] = i;
     second_[w] = j;
-    w += dx * dx + dy * dy + dz * dz < reach * reach;
+    w += references_within_reach(s, i, j);
   }
   first_.resize(w);
   second_.resize(w);

@@ -97,6 +97,12 @@ class OdeContacts : public ContactList {
   void prune(const Model& model);
   void set_prune_limit();
   std::size_t find_pair(Index i, Index j) const;  // position of (i, j) in the list, or where it would go
+  // the pair's references closer than r_i + r_j + skin: a candidate
+  bool references_within_reach(const State& s, Index i, Index j) const {
+    const double dx = ref_x_[j] - ref_x_[i], dy = ref_y_[j] - ref_y_[i], dz = ref_z_[j] - ref_z_[i];
+    const double reach = s.radius[i] + s.radius[j] + skin_;
+    return dx * dx + dy * dy + dz * dz < reach * reach;
+  }
 
   std::size_t block_size_;
   double skin_ = 0.0;
@@ -110,7 +116,6 @@ class OdeContacts : public ContactList {
   std::vector<dxSpace*> blocks_;
   std::vector<dxSpace*> groups_;  // the top space's: simple spaces of blocks
   std::vector<dxGeom*> geoms_;
-  std::vector<std::vector<dxGeom*>> block_geoms_;
   // bonded pairs are never candidates: element i's bonded neighbours are
   // bond_neighbor_[bond_offset_[i] .. bond_offset_[i + 1]), sorted
   std::vector<std::size_t> bond_offset_;
@@ -120,7 +125,6 @@ class OdeContacts : public ContactList {
   std::vector<std::size_t> moved_count_;        // update(): and how many
   std::vector<Index> first_, second_;
   std::vector<std::pair<Index, Index>> scratch_;
-  std::vector<dxGeom*> survivors_;
   std::uint64_t collide_calls_ = 0;
   std::uint64_t refreshes_ = 0;
   std::uint64_t local_refreshes_ = 0, requeried_ = 0;
