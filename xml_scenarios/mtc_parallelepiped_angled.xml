@@ -57,7 +57,7 @@
   <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="${stretch_duration}+${settle}"/>
   <ActiveFiberLaw family="fiber" alpha="alpha" fmax="0.3" lc_ratio="0.56"/>
   <PennationSensor name="pennation" axis="z"/>
-  <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,kinetic_energy,elastic_energy,quasi_static,residual_force"/>
+  <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,pennation.mean_fiber_strain,kinetic_energy,elastic_energy,quasi_static,residual_force"/>
   <VtkWriter if="${pictures}" folder="vtk" every="${vtk_every}"/>
   <ModelPicture if="${pictures}" file="model.png" hide="epimysium" title="${title}"/>
 

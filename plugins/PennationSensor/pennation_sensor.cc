@@ -1,6 +1,7 @@
 // PennationSensor: the angle between each fiber's end-to-end direction and
-// the axis of the muscle-tendon complex, published as quantities (mean, min,
-// max, and the initial mean) computed when read: no work per time step.
+// the axis of the muscle-tendon complex, and the fibers' end-to-end length
+// against the built one, published as quantities (mean, min, max, and the
+// initial mean angle) computed when read: no work per time step.
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -23,46 +24,75 @@ struct PennationSensorConfig {
   int axis = 2;                    // 0 x, 1 y, 2 z
 };
 
-struct AngleStats {
-  double mean = 0.0, min = 0.0, max = 0.0;  // deg
+struct Stats {
+  double mean = 0.0, min = 0.0, max = 0.0;
+  void add(double v) {
+    mean += v;  // the sum until finish()
+    min = std::min(min, v);
+    max = std::max(max, v);
+  }
+  void finish(std::size_t n) { mean /= static_cast<double>(n); }
 };
+Stats empty_stats() { return {0.0, INFINITY, -INFINITY}; }
 
 // Reads the model only: the fibers' end elements, resolved at init.
-struct FiberAngles {
+struct FiberEnds {
   const Model* model = nullptr;
   int axis = 2;
   std::vector<Index> first, last;
 
-  // angle (deg, in [0, 90]) between the line first -> last and the axis; the
-  // sign of the direction does not matter. atan2 of the perpendicular and
-  // axial parts is accurate near 0 and 90 deg, where acos is not.
-  // (`built`: in the model as built, State::x0, instead of now)
-  double angle(std::size_t f, bool built = false) const {
+  // end-to-end vector of fiber f (`built`: in the model as built, State::x0,
+  // instead of now)
+  void vector(std::size_t f, bool built, double d[3]) const {
     const myodem::State& s = model->state();
     const auto& x = built ? s.x0 : s.px;
     const auto& y = built ? s.y0 : s.py;
     const auto& z = built ? s.z0 : s.pz;
-    const double d[3] = {x[last[f]] - x[first[f]], y[last[f]] - y[first[f]], z[last[f]] - z[first[f]]};
+    d[0] = x[last[f]] - x[first[f]];
+    d[1] = y[last[f]] - y[first[f]];
+    d[2] = z[last[f]] - z[first[f]];
+  }
+
+  // angle (deg, in [0, 90]) between the line first -> last and the axis; the
+  // sign of the direction does not matter. atan2 of the perpendicular and
+  // axial parts is accurate near 0 and 90 deg, where acos is not.
+  double angle(std::size_t f, bool built = false) const {
+    double d[3];
+    vector(f, built, d);
     const double along = std::fabs(d[axis]);
     const double a = d[(axis + 1) % 3], b = d[(axis + 2) % 3];
     const double across = std::sqrt(a * a + b * b);
     return std::atan2(across, along) * kDegreesPerRadian;
   }
 
-  AngleStats stats(bool built = false) const {
-    AngleStats out;
-    out.min = INFINITY;
-    out.max = -INFINITY;
-    double sum = 0.0;
-    for (std::size_t f = 0; f < first.size(); ++f) {
-      const double a = angle(f, built);
-      sum += a;
-      out.min = std::min(out.min, a);
-      out.max = std::max(out.max, a);
-    }
-    out.mean = sum / static_cast<double>(first.size());
+  double length(std::size_t f, bool built = false) const {
+    double d[3];
+    vector(f, built, d);
+    return std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  }
+
+  Stats angles(bool built = false) const {
+    Stats out = empty_stats();
+    for (std::size_t f = 0; f < first.size(); ++f) out.add(angle(f, built));
+    out.finish(first.size());
     return out;
   }
+
+  // end-to-end strain of each fiber: its length now over its built length, - 1
+  Stats strains() const {
+    Stats out = empty_stats();
+    for (std::size_t f = 0; f < first.size(); ++f) out.add(length(f) / built_length[f] - 1.0);
+    out.finish(first.size());
+    return out;
+  }
+
+  double mean_length() const {
+    double sum = 0.0;
+    for (std::size_t f = 0; f < first.size(); ++f) sum += length(f);
+    return sum / static_cast<double>(first.size());
+  }
+
+  std::vector<double> built_length;  // end to end, in the model as built
 };
 
 class PennationSensor final : public myodem::Plugin {
@@ -75,7 +105,8 @@ class PennationSensor final : public myodem::Plugin {
   }
 
   void declare(myodem::Declarations& d) const override {
-    for (const char* q : {".mean_angle", ".min_angle", ".max_angle", ".initial_mean_angle"})
+    for (const char* q : {".mean_angle", ".min_angle", ".max_angle", ".initial_mean_angle", ".mean_fiber_length",
+                          ".mean_fiber_strain", ".min_fiber_strain", ".max_fiber_strain"})
       d.publishes(config_.name + q);
   }
 
@@ -86,9 +117,9 @@ class PennationSensor final : public myodem::Plugin {
       throw myodem::Error(
           "the model has no fibers (Model::fibers is empty): build them first, "
           "e.g. with BuildFiber (BuildLattice registers none)");
-    auto angles = std::make_shared<FiberAngles>();
-    angles->model = &model;
-    angles->axis = config_.axis;
+    auto ends = std::make_shared<FiberEnds>();
+    ends->model = &model;
+    ends->axis = config_.axis;
     const myodem::State& s = model.state();
     for (std::size_t f = 0; f < fibers.size(); ++f) {
       const auto& chain = fibers[f];
@@ -101,27 +132,44 @@ class PennationSensor final : public myodem::Plugin {
         throw myodem::Error("fiber " + std::to_string(f) +
                             " has coincident end elements (" + std::to_string(a) + " and " +
                             std::to_string(b) + "): no direction");
-      angles->first.push_back(a);
-      angles->last.push_back(b);
+      ends->first.push_back(a);
+      ends->last.push_back(b);
+      const double built = ends->length(f, true);
+      if (!(built > 0))
+        throw myodem::Error("fiber " + std::to_string(f) + " has coincident end elements (" + std::to_string(a) +
+                            " and " + std::to_string(b) + ") in the model as built: no length to compare with");
+      ends->built_length.push_back(built);
     }
     // as built: the same as now, unless the run starts from a saved state
-    const double initial = angles->stats(true).mean;
-    std::shared_ptr<const FiberAngles> shared = angles;
+    const double initial = ends->angles(true).mean;
+    std::shared_ptr<const FiberEnds> shared = ends;
     const std::string axis(1, "xyz"[config_.axis]);
     const std::string count = std::to_string(fibers.size());
     ctx.model.publish({config_.name + ".mean_angle", "deg",
                        "mean angle between the " + count + " fibers (end to end) and the " + axis +
                            " axis (PennationSensor)",
-                       [shared] { return shared->stats().mean; }});
+                       [shared] { return shared->angles().mean; }});
     ctx.model.publish({config_.name + ".min_angle", "deg",
                        "smallest fiber angle to the " + axis + " axis (PennationSensor)",
-                       [shared] { return shared->stats().min; }});
+                       [shared] { return shared->angles().min; }});
     ctx.model.publish({config_.name + ".max_angle", "deg",
                        "largest fiber angle to the " + axis + " axis (PennationSensor)",
-                       [shared] { return shared->stats().max; }});
+                       [shared] { return shared->angles().max; }});
     ctx.model.publish({config_.name + ".initial_mean_angle", "deg",
                        "mean fiber angle to the " + axis + " axis in the model as built (PennationSensor)",
                        [initial] { return initial; }});
+    ctx.model.publish({config_.name + ".mean_fiber_length", "m",
+                       "mean end-to-end length of the " + count + " fibers (first to last element; PennationSensor)",
+                       [shared] { return shared->mean_length(); }});
+    ctx.model.publish({config_.name + ".mean_fiber_strain", "1",
+                       "mean end-to-end strain of the fibers, length / built length - 1 (PennationSensor)",
+                       [shared] { return shared->strains().mean; }});
+    ctx.model.publish({config_.name + ".min_fiber_strain", "1",
+                       "smallest end-to-end fiber strain (the most shortened fiber; PennationSensor)",
+                       [shared] { return shared->strains().min; }});
+    ctx.model.publish({config_.name + ".max_fiber_strain", "1",
+                       "largest end-to-end fiber strain (PennationSensor)",
+                       [shared] { return shared->strains().max; }});
   }
 
  private:
@@ -139,7 +187,11 @@ myodem::PluginDescriptor descriptor() {
       "matter). Publishes <name>.mean_angle, <name>.min_angle, "
       "<name>.max_angle, computed when read (a ForceSensor samples them, "
       "nothing is done per time step), and <name>.initial_mean_angle, the "
-      "mean in the model as built (State::x0). A model without fibers is an error.";
+      "mean in the model as built (State::x0). Also the fibers' end-to-end "
+      "length (the fascicle length of ultrasound studies): "
+      "<name>.mean_fiber_length, and its strain against the length as built, "
+      "<name>.mean_fiber_strain, .min_fiber_strain, .max_fiber_strain. A "
+      "model without fibers is an error.";
   d.phases = myodem::phases_of<PennationSensor>();
   d.params = {
       myodem::string_param("name", "pennation", "prefix of the published quantities"),

@@ -516,6 +516,31 @@ TEST_F(Outputs, PennationSensorMeasuresAnInclinedFiber) {
   EXPECT_EQ(model.quantity("pennation.initial_mean_angle").value(), 0.0);
 }
 
+TEST_F(Outputs, PennationSensorMeasuresTheFibersEndToEndLengthAndStrain) {
+  auto r = run(fiber_with_sensor("z", "z"));
+  ASSERT_EQ(r.record().status, "completed") << r.record().message;
+  Model& model = r.model();
+  const auto& chain = model.fibers().at(0);
+  State& s = model.state();
+  const double built = s.z0[chain.back()] - s.z0[chain.front()];
+  ASSERT_GT(built, 0.0);
+  EXPECT_EQ(model.quantity("pennation.mean_fiber_length").unit, "m");
+  EXPECT_EQ(model.quantity("pennation.mean_fiber_strain").unit, "1");
+  // shortened by 10% along the axis
+  s.px[chain.back()] = s.px[chain.front()];
+  s.py[chain.back()] = s.py[chain.front()];
+  s.pz[chain.back()] = s.pz[chain.front()] + 0.9 * built;
+  EXPECT_NEAR(model.quantity("pennation.mean_fiber_length").value(), 0.9 * built, 1e-12 * built);
+  for (const char* q : {"pennation.mean_fiber_strain", "pennation.min_fiber_strain", "pennation.max_fiber_strain"})
+    EXPECT_NEAR(model.quantity(q).value(), -0.1, 1e-12) << q;
+  // turned by 30 degrees at the built length: the angle changes, the strain does not
+  s.px[chain.back()] = s.px[chain.front()] + built * std::sin(M_PI / 6);
+  s.pz[chain.back()] = s.pz[chain.front()] + built * std::cos(M_PI / 6);
+  EXPECT_NEAR(model.quantity("pennation.mean_angle").value(), 30.0, 1e-9);
+  EXPECT_NEAR(model.quantity("pennation.mean_fiber_strain").value(), 0.0, 1e-12);
+  EXPECT_NEAR(model.quantity("pennation.mean_fiber_length").value(), built, 1e-12 * built);
+}
+
 TEST_F(Outputs, PennationSensorsInitialAngleIsTheBuiltOneInARunFromAState) {
   // a state of the fiber with its last element moved sideways (30 deg),
   // then a run of the same experiment from it: the angle now is the

@@ -29,9 +29,11 @@ constexpr double kFmax = 0.3;
 // measured (xml_scenarios/README.md; the runs are deterministic, the same
 // bits with and without AVX2); within 2% of it, so that a regression of a
 // few percent shows and a change of the protocol or the compiler's rounding
-// does not
+// does not. `finals`: quantities to read at the end of the activation (each
+// key's value is filled in)
 double max_isometric(const std::string& scenario, std::map<std::string, std::string> overrides, int fibers,
-                     double measured, const test::TempDir& dir, int threads = 1) {
+                     double measured, const test::TempDir& dir, int threads = 1,
+                     std::map<std::string, double>* finals = nullptr) {
   overrides["strain"] = "0";
   overrides["stretch_duration"] = "0.01";
   overrides["settle"] = "0.1";
@@ -46,6 +48,8 @@ double max_isometric(const std::string& scenario, std::map<std::string, std::str
   // at 0% strain the held MTC is at its built length: no passive force
   // before the activation
   EXPECT_NEAR(run.final("stretch", "hold.reaction"), 0.0, 1e-9) << scenario;
+  if (finals)
+    for (auto& [quantity, value] : *finals) value = run.final("activate", quantity);
   return force;
 }
 
@@ -120,20 +124,37 @@ TEST(Architectures, ObliqueCylinderAsStrongAsTheObliqueBox) {
   EXPECT_NEAR(oblique / 32, box / 16, 0.02 * box / 16);
 }
 
-TEST(Architectures, PennateForceFallsFrom20To40Degrees) {
+// The coarse pennate MTCs at 10-40 degrees. The force falls from 20 to 30
+// to 40 degrees; 10 > 20 does not hold (measured 5.100 N against 5.432 N) and
+// is not asserted (xml_scenarios/README.md). Why the 10-degree MTC is the
+// odd one: held at 0% strain between stiff tendons, a fiber shortens only as
+// far as it turns, so the 10-degree fibers keep their length end to end
+// (measured -1.5%, the most shortened -3.8%) while the steeper ones shorten
+// more and more (-11.9 / -19.9 / -43.8% at 20 / 30 / 40 degrees;
+// PennationSensor's mean_fiber_strain). At the paper's resolution the same
+// (-0.1% at 10 degrees, -7.1% at 20: the README), and there a fiber that
+// cannot shorten localises instead.
+TEST(Architectures, PennateForceFallsFrom20To40DegreesAndSteeperFibersShortenMore) {
   const std::map<std::string, std::string> coarse = {
       {"fibers", "24"}, {"element_radius", "1e-3"}, {"aponeurosis_layers", "1"}, {"finger_length", "1"}};
   // measured fractions of the bound (xml_scenarios/README.md)
-  const std::map<std::string, double> measured = {{"20", 0.754}, {"30", 0.613}, {"40", 0.107}};
-  std::map<std::string, double> force;
+  const std::map<std::string, double> measured = {{"10", 0.708}, {"20", 0.754}, {"30", 0.613}, {"40", 0.107}};
+  std::map<std::string, double> force, shortening;
   for (const auto& [angle, fraction] : measured) {
     test::TempDir dir{"pennate" + angle};
     auto overrides = coarse;
     overrides["angle"] = angle;
-    force[angle] = max_isometric("pennate_mtc.xml", overrides, 24, fraction, dir);
+    std::map<std::string, double> finals = {{"pennation.mean_fiber_strain", 0.0}};
+    force[angle] = max_isometric("pennate_mtc.xml", overrides, 24, fraction, dir, 1, &finals);
+    shortening[angle] = -finals["pennation.mean_fiber_strain"];
   }
   EXPECT_GT(force["20"], force["30"]);
   EXPECT_GT(force["30"], force["40"]);
+  // the 10-degree fibers nearly isometric end to end; the steeper, the shorter
+  EXPECT_LT(shortening["10"], 0.03);
+  EXPECT_GT(shortening["20"], 0.08);
+  EXPECT_GT(shortening["30"], shortening["20"]);
+  EXPECT_GT(shortening["40"], shortening["30"]);
 }
 
 // The ECM springs' section (`ecm_radius_ratio`, the MTC scenarios' Param;
