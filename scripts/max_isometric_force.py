@@ -47,7 +47,10 @@ Figure 4's angles and --angles, --construction).
 The table gives, for each run, the fraction of its fiber springs left
 overstretched past lc at the end (ActiveFiberLaw's
 active.fiber.overstretched_fraction: where the fibers localised;
-scripts/fiber_strain_profile.py shows where along them).
+scripts/fiber_strain_profile.py shows where along them), and the MTCs'
+mean fiber angle and end-to-end fiber strain at the end
+(PennationSensor's pennation.mean_angle and pennation.mean_fiber_strain:
+held at 0% strain a fiber shortens only as far as it turns).
 The exit status is 1 if a run failed (the table and the chart are still
 written, the failed rows empty).
 """
@@ -258,13 +261,16 @@ def main():
             force, message, j = future.result()
             print(f"  {name:{width}s} {'failed: ' + message if force is None else f'{force:.4g} N'}")
             if j is None:  # no run folder: no model either
-                rows.append((name, scenario, fibers, None, paper, "", "", float("nan"), folder, None))
+                rows.append((name, scenario, fibers, None, paper, "", "", float("nan"), folder, None, None, None))
             else:
                 # how much the fiber springs localised (ActiveFiberLaw: past lc, no active force)
                 last = (j.get("steps") or [{}])[-1].get("final", {})
                 over = last.get("active.fiber.overstretched_fraction")
+                # the fibers' geometry at the end (PennationSensor; none in the single fiber's scenario)
+                angle = last.get("pennation.mean_angle")
+                shortening = last.get("pennation.mean_fiber_strain")
                 rows.append((name, scenario, fibers, force, paper, j["model"]["elements"], j["model"]["bonds"],
-                             j["timings"]["wall_seconds"], folder, over))
+                             j["timings"]["wall_seconds"], folder, over, angle, shortening))
     order = {job[0]: k for k, job in enumerate(jobs)}
     rows.sort(key=lambda r: order[r[0]])
 
@@ -273,8 +279,9 @@ def main():
         w = csv.writer(f)
         w.writerow(["architecture", "fibers", "elements", "bonds", "F_max [N]", "F_max / (fibers x Fmax) [1]",
                     "paper F_max [N]", "paper F_max / (paper's fibers x Fmax) [1]", "deviation of the ratio [%]",
-                    "overstretched fiber springs [%]", "wall time [s]", "run folder"])
-        for name, scenario, fibers, force, paper, ne, nb, wall, folder, over in rows:
+                    "overstretched fiber springs [%]", "mean fiber angle [deg]", "fiber end-to-end strain [%]",
+                    "wall time [s]", "run folder"])
+        for name, scenario, fibers, force, paper, ne, nb, wall, folder, over, angle, shortening in rows:
             ratio = force / (fibers * FMAX) if force is not None else float("nan")
             paper_fibers = 1 if scenario == "single_fiber_isometric.xml" else 400
             paper_ratio = paper / (paper_fibers * FMAX) if paper is not None else float("nan")
@@ -283,7 +290,9 @@ def main():
             w.writerow([name, fibers, ne, nb, "nan" if force is None else f"{force:.6g}", f"{ratio:.4f}",
                         "" if paper is None else paper, "" if paper is None else f"{paper_ratio:.4f}",
                         "" if paper is None or force is None else f"{dev:+.1f}",
-                        "" if over is None or force is None else f"{100.0 * over:.2f}", f"{wall:.2f}",
+                        "" if over is None or force is None else f"{100.0 * over:.2f}",
+                        "" if angle is None or force is None else f"{angle:.2f}",
+                        "" if shortening is None or force is None else f"{100.0 * shortening:+.2f}", f"{wall:.2f}",
                         os.path.relpath(folder, args.out) if os.path.isdir(folder) else "(not created)"])
 
     # bar chart: the ratio per architecture, ours beside the paper's
