@@ -71,25 +71,26 @@ struct FiberEnds {
     return std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
   }
 
-  Stats angles(bool built = false) const {
+  // mean, min and max of value(f) over the fibers
+  template <class Value>
+  Stats over_fibers(Value value) const {
     Stats out = empty_stats();
-    for (std::size_t f = 0; f < first.size(); ++f) out.add(angle(f, built));
+    for (std::size_t f = 0; f < first.size(); ++f) out.add(value(f));
     out.finish(first.size());
     return out;
+  }
+
+  Stats angles(bool built = false) const {
+    return over_fibers([&](std::size_t f) { return angle(f, built); });
+  }
+
+  Stats lengths() const {
+    return over_fibers([&](std::size_t f) { return length(f); });
   }
 
   // end-to-end strain of each fiber: its length now over its built length, - 1
   Stats strains() const {
-    Stats out = empty_stats();
-    for (std::size_t f = 0; f < first.size(); ++f) out.add(length(f) / built_length[f] - 1.0);
-    out.finish(first.size());
-    return out;
-  }
-
-  double mean_length() const {
-    double sum = 0.0;
-    for (std::size_t f = 0; f < first.size(); ++f) sum += length(f);
-    return sum / static_cast<double>(first.size());
+    return over_fibers([&](std::size_t f) { return length(f) / built_length[f] - 1.0; });
   }
 
   std::vector<double> built_length;  // end to end, in the model as built
@@ -160,7 +161,7 @@ class PennationSensor final : public myodem::Plugin {
                        [initial] { return initial; }});
     ctx.model.publish({config_.name + ".mean_fiber_length", "m",
                        "mean end-to-end length of the " + count + " fibers (first to last element; PennationSensor)",
-                       [shared] { return shared->mean_length(); }});
+                       [shared] { return shared->lengths().mean; }});
     ctx.model.publish({config_.name + ".mean_fiber_strain", "1",
                        "mean end-to-end strain of the fibers, length / built length - 1 (PennationSensor)",
                        [shared] { return shared->strains().mean; }});
