@@ -138,7 +138,7 @@ TEST(Sweep, RunsEveryPointTabulatesAndResumes) {
 
 // --threads reaches each point's run (myodem run --threads N), and the
 // default -j is then the cores / the threads; more threads than cores are
-// warned about
+// warned about (here only on a single usable core)
 TEST(Sweep, ThreadsReachEachPointsRunAndSetTheDefaultJobs) {
   TempDir dir("sweep_threads");
   std::string out;
@@ -149,7 +149,9 @@ TEST(Sweep, ThreadsReachEachPointsRunAndSetTheDefaultJobs) {
       << out;
   const int cores = usable_cores();
   EXPECT_NE(out.find(", " + std::to_string(std::max(1, cores / 2)) + " at a time,"), std::string::npos) << out;
-  EXPECT_EQ(out.find("will wait for each other"), std::string::npos) << out;
+  // 1 job x 2 threads: a warning only when fewer than 2 cores are usable
+  // (taskset -c 1, a one-core cluster job)
+  EXPECT_EQ(out.find("will wait for each other") != std::string::npos, cores < 2) << out;
   for (const char* point : {"strain=0", "strain=0.1"}) {
     const auto j = run_json(dir / "s" / "points" / point);
     EXPECT_NE(j["command_line"].get<std::string>().find(" --threads 2"), std::string::npos) << j["command_line"];
