@@ -50,7 +50,9 @@ active.fiber.overstretched_fraction: where the fibers localised;
 scripts/fiber_strain_profile.py shows where along them), and the MTCs'
 mean fiber angle and end-to-end fiber strain at the end
 (PennationSensor's pennation.mean_angle and pennation.mean_fiber_strain:
-held at 0% strain a fiber shortens only as far as it turns).
+held at 0% strain between stiff tendons, a fiber shortens as it turns
+towards the axis, so the boxes' and the 10-degree MTC's fibers keep their
+length; xml_scenarios/README.md, "Why the 10-degree MTC localises most").
 The exit status is 1 if a run failed (the table and the chart are still
 written, the failed rows empty).
 """

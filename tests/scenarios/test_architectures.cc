@@ -127,13 +127,13 @@ TEST(Architectures, ObliqueCylinderAsStrongAsTheObliqueBox) {
 // The coarse pennate MTCs at 10-40 degrees. The force falls from 20 to 30
 // to 40 degrees; 10 > 20 does not hold (measured 5.100 N against 5.432 N) and
 // is not asserted (xml_scenarios/README.md). Why the 10-degree MTC is the
-// odd one: held at 0% strain between stiff tendons, a fiber shortens only as
-// far as it turns, so the 10-degree fibers keep their length end to end
+// odd one: held at 0% strain between stiff tendons, a fiber shortens as it
+// turns towards the axis, so the 10-degree fibers keep their length end to end
 // (measured -1.5%, the most shortened -3.8%) while the steeper ones shorten
 // more and more (-11.9 / -19.9 / -43.8% at 20 / 30 / 40 degrees;
 // PennationSensor's mean_fiber_strain). At the paper's resolution the same
-// (-0.1% at 10 degrees, -7.1% at 20: the README), and there a fiber that
-// cannot shorten localises instead.
+// (-0.1% at 10 degrees, -7.0% at 20: the README), and there the 10-degree
+// fibers localise most.
 TEST(Architectures, PennateForceFallsFrom20To40DegreesAndSteeperFibersShortenMore) {
   const std::map<std::string, std::string> coarse = {
       {"fibers", "24"}, {"element_radius", "1e-3"}, {"aponeurosis_layers", "1"}, {"finger_length", "1"}};
