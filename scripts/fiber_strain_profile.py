@@ -37,7 +37,11 @@ replacing earlier ones:
                              are overstretched) against the position
                              (gnuplot, from fiber_strain_profile.gp)
 and prints a summary: springs, fibers, springs a fiber, the overstretched
-fraction, and how many springs each fiber has overstretched.
+fraction, how many springs each fiber has overstretched, each fiber's mean
+spring strain (mean, min and max over the fibers: the fiber's length change
+along its chain when its springs' rest lengths are equal, as the MTC
+builders make them) and the median strain of the springs not
+overstretched.
 
 Needs a snapshot with the per-element field `fiber` and the per-bond fields
 `bond_family` and `bond_strain` (VtkWriter writes them), binary or ascii.
@@ -256,10 +260,14 @@ def main():
         args.bins = min(50, lengths[len(lengths) // 2])
     bins = [[] for _ in range(args.bins)]
     popped_per_fiber = []
+    fiber_means = []  # each fiber's mean spring strain
+    not_popped = []   # the strains of the springs not overstretched
     total = popped = 0
     for chain in chains.values():
         n = len(chain)
         count = 0
+        fiber_means.append(sum(chain) / n)
+        not_popped += [strain for strain in chain if strain <= lc_ratio]
         for k, strain in enumerate(chain):
             bins[min(args.bins - 1, int((k + 0.5) / n * args.bins))].append(strain)
             if strain > lc_ratio:
@@ -307,6 +315,12 @@ def main():
     print(f"overstretched springs a fiber: min {popped_per_fiber[0]}, "
           f"median {popped_per_fiber[len(popped_per_fiber) // 2]}, max {popped_per_fiber[-1]}; "
           f"fibers without any: {sum(1 for c in popped_per_fiber if c == 0)}")
+    # with equal rest lengths (BuildEquivalentMTC, BuildPennateMTC), a fiber's
+    # mean spring strain is its chain's length change
+    print(f"a fiber's mean spring strain: mean {100.0 * sum(fiber_means) / len(fiber_means):+.2f}%, "
+          f"min {100.0 * min(fiber_means):+.2f}%, max {100.0 * max(fiber_means):+.2f}%; the springs not "
+          f"overstretched: median strain "
+          + (f"{100.0 * percentile(sorted(not_popped), 0.5):+.1f}%" if not_popped else "(none)"))
     if other:
         print(f"({other} springs of the family do not join two elements of one fiber: left out)")
     print(f"table: {table}")

@@ -21,7 +21,10 @@ independent reading of the same snapshot.
    the 24 fibers, and every bin's mean strain must be the one computed here
    with each fiber's springs ordered by their initial height (to 1e-5), and
    every spring of fiber_strain_springs.csv must be in its place along its
-   own fiber (to 1e-8: 9 significant digits).
+   own fiber (to 1e-8: 9 significant digits); the summary's mean, min and
+   max of the fibers' mean spring strains and the median strain of the
+   springs not overstretched must be those computed here (to the digits
+   printed).
 3. A family whose springs do not join two elements of one fiber is refused
    with exit 2, as is an unknown one, each message naming the family.
 
@@ -168,6 +171,20 @@ def main():
               f"pennate fiber {fiber}: springs out of order along the fiber")
         asymmetric += any(abs(a - b) > 1e-6 for a, b in zip(want, reversed(want)))
     check(asymmetric > 0, "pennate: every fiber is symmetric end for end, so the order is not tested")
+    # the summary's fiber means (printed in % to 2 decimals) and the median of
+    # the springs not overstretched (1 decimal), against this reading
+    means = [sum(strain for strain, _ in chain) / len(chain) for chain in fibers.values()]
+    m = re.search(r"a fiber's mean spring strain: mean ([-+0-9.]+)%, min ([-+0-9.]+)%, max ([-+0-9.]+)%; "
+                  r"the springs not overstretched: median strain ([-+0-9.]+)%", r.stdout)
+    check(m is not None, "pennate: no line of the fibers' mean spring strains")
+    for got, want, name in [(m.group(1), sum(means) / len(means), "mean"), (m.group(2), min(means), "min"),
+                            (m.group(3), max(means), "max")]:
+        check(abs(float(got) - 100.0 * want) <= 0.0051, f"pennate: fibers' {name} spring strain {got}%, expected "
+              f"{100.0 * want:.4f}%")
+    kept = sorted(strain for chain in fibers.values() for strain, _ in chain if strain <= 0.56)
+    median = kept[min(len(kept) - 1, max(0, round(0.5 * (len(kept) - 1))))]
+    check(abs(float(m.group(4)) - 100.0 * median) <= 0.051,
+          f"pennate: median strain of the springs not overstretched {m.group(4)}%, expected {100.0 * median:.3f}%")
 
     for family, message in [("tendon", "has no spring between two elements of one fiber"),
                             ("no_such_family", "no bond family 'no_such_family'")]:
