@@ -121,20 +121,18 @@ class PennationSensor final : public myodem::Plugin {
     auto ends = std::make_shared<FiberEnds>();
     ends->model = &model;
     ends->axis = config_.axis;
-    const myodem::State& s = model.state();
     for (std::size_t f = 0; f < fibers.size(); ++f) {
       const auto& chain = fibers[f];
       if (chain.size() < 2)
         throw myodem::Error("fiber " + std::to_string(f) + " has " +
                             std::to_string(chain.size()) + " element(s); a direction needs two");
       const Index a = chain.front(), b = chain.back();
-      const double dx = s.px[b] - s.px[a], dy = s.py[b] - s.py[a], dz = s.pz[b] - s.pz[a];
-      if (!(dx * dx + dy * dy + dz * dz > 0))
+      ends->first.push_back(a);
+      ends->last.push_back(b);
+      if (!(ends->length(f) > 0))
         throw myodem::Error("fiber " + std::to_string(f) +
                             " has coincident end elements (" + std::to_string(a) + " and " +
                             std::to_string(b) + "): no direction");
-      ends->first.push_back(a);
-      ends->last.push_back(b);
       const double built = ends->length(f, true);
       if (!(built > 0))
         throw myodem::Error("fiber " + std::to_string(f) + " has coincident end elements (" + std::to_string(a) +
