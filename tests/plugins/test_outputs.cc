@@ -565,6 +565,31 @@ TEST_F(Outputs, PennationSensorsInitialAngleIsTheBuiltOneInARunFromAState) {
   EXPECT_EQ(second.model().quantity("pennation.initial_mean_angle").value(), 0.0);
 }
 
+// a state whose fiber has its two ends on one point: no direction, refused
+// at init, naming the fiber and its elements
+TEST_F(Outputs, PennationSensorRefusesAFiberWhoseEndsCoincide) {
+  auto first = run(fiber_with_sensor("z", "z"), "first");
+  ASSERT_EQ(first.record().status, "completed") << first.record().message;
+  Model& model = first.model();
+  const auto& chain = model.fibers().at(0);
+  State& s = model.state();
+  s.px[chain.back()] = s.px[chain.front()];
+  s.py[chain.back()] = s.py[chain.front()];
+  s.pz[chain.back()] = s.pz[chain.front()];
+  write_state_file(dir / "folded.bin", model, "hold", "test");
+
+  auto experiment = load_experiment(dir / "first.xml", {}, test::registry());
+  fs::create_directories(dir / "second");
+  RunOptions options;
+  options.run_dir = dir / "second";
+  options.progress = nullptr;
+  options.initial_state = dir / "folded.bin";
+  Simulation second(*experiment, options);
+  EXPECT_EQ(second.run().status, "failed");
+  EXPECT_NE(second.record().message.find("fiber 0 has coincident end elements"), std::string::npos)
+      << second.record().message;
+}
+
 TEST_F(Outputs, PennationSensorRefusesAModelWithoutFibers) {
   auto r = run("<Step label=\"build\"><BuildLattice nx=\"2\" ny=\"2\" nz=\"2\"/></Step>\n"
                "<PennationSensor/>\n"
