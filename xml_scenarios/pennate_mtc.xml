@@ -64,7 +64,8 @@
   <PennationSensor name="pennation" axis="z"/>
   <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,pennation.mean_fiber_strain,kinetic_energy,elastic_energy,quasi_static,residual_force"/>
   <VtkWriter if="${pictures}" folder="vtk" every="${vtk_every}"/>
-  <ModelPicture if="${pictures}" file="model.png" hide="epimysium" title="${title}"/>
+  <!-- seen along y, face-on to the pennation plane (x, z): the aponeuroses, the fingers and the fibers' angle show -->
+  <ModelPicture if="${pictures}" file="model.png" hide="epimysium" title="${title}" view_rot_x="90" view_rot_z="0"/>
 
   <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}"
         max_residual_force="${max_residual_force}" solver="${solver}" load_levels="${stretch_levels}" force_tolerance="${force_tolerance}" max_newton_iterations="${max_newton_iterations}" max_iterations="${max_iterations}"/>

@@ -298,9 +298,12 @@ class ModelPicture final : public myodem::Plugin {
     const double box_h = std::fabs(box_d * std::cos(rx)) + to_units * std::fabs(Z * std::sin(rx));
     const double W = static_cast<double>(config_.width), H = static_cast<double>(config_.height);
     const double px_per_unit = std::max(0.55 * std::min(W, H) - 30.0, 20.0) / 2.0;
-    // 200 px for the title, a key of three rows and the tics; 2 x 18 px more
-    // for each further row (the box stays centred)
-    const double room = H - 200.0 - 36.0 * std::max(0.0, key_rows - 3.0);
+    // 240 px for the title, a key of three rows and the tics (the box is
+    // centred, so 120 px above it: the key's box ends about 100 px from the
+    // top, and the top tic label reaches a few pixels above the box; with
+    // 200 px a side view's top label touched the key); 2 x 18 px more for
+    // each further row
+    const double room = H - 240.0 - 36.0 * std::max(0.0, key_rows - 3.0);
     const double view_scale =
         std::clamp(std::min(0.8 * W / (box_w * px_per_unit), room / (box_h * px_per_unit)), 0.02, 3.0);
     const double px_per_mm = px_per_unit * view_scale * to_units;
