@@ -3,6 +3,7 @@
 
 #include <muParser.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -11,6 +12,7 @@
 #include <regex>
 
 #include "myodem/error.h"
+#include "myodem/expression.h"
 
 namespace myodem {
 
@@ -114,6 +116,55 @@ void check_expression(const std::string& text, const std::vector<std::string>& n
   }
   run_parser(text, &values, false);
 }
+
+struct Expression::Impl {
+  std::string text;
+  std::vector<std::string> names;
+  // muparser keeps pointers to these: the Impl is never copied or moved
+  std::vector<double> values;
+  mu::Parser parser;
+};
+
+Expression::Expression(const std::string& text, const std::vector<std::string>& variables)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& e = *impl_;
+  e.text = text;
+  e.names = variables;
+  e.values.assign(variables.size(), 0.0);
+  std::string listed;
+  for (const std::string& n : variables) listed += (listed.empty() ? "" : ", ") + n;
+  const std::string context = variables.empty() ? " (it has no variables)" : " (its variables: " + listed + ")";
+  if (text.find_first_not_of(" \t") == std::string::npos) throw Error("bad expression '': empty" + context);
+  try {
+    e.parser.DefineConst("pi", M_PI);
+    for (std::size_t k = 0; k < variables.size(); ++k) e.parser.DefineVar(variables[k], &e.values[k]);
+    e.parser.SetExpr(text);
+    e.parser.Eval();  // compiles it, and finds unknown names and syntax errors now
+    if (e.parser.GetNumResults() > 1)
+      throw Error("bad expression '" + shown(text) + "': a comma separates two values" + context);
+  } catch (const mu::Parser::exception_type& error) {
+    throw Error("bad expression '" + shown(text) + "': " + shown(error.GetMsg()) + context);
+  }
+}
+
+Expression::~Expression() = default;
+Expression::Expression(Expression&&) noexcept = default;
+Expression& Expression::operator=(Expression&&) noexcept = default;
+
+double Expression::operator()(std::span<const double> values) const {
+  Impl& e = *impl_;
+  if (values.size() != e.values.size())
+    throw Error("expression '" + shown(e.text) + "': " + std::to_string(values.size()) + " values for " +
+                std::to_string(e.values.size()) + " variables");
+  std::copy(values.begin(), values.end(), e.values.begin());
+  try {
+    return e.parser.Eval();
+  } catch (const mu::Parser::exception_type& error) {
+    throw Error("expression '" + shown(e.text) + "': " + shown(error.GetMsg()));
+  }
+}
+
+const std::string& Expression::text() const { return impl_->text; }
 
 std::string format_number(double value) {
   value += 0.0;  // a negative zero is written 0

@@ -21,6 +21,8 @@ using myodem::Params;
 
 struct ActiveFiberConfig {
   std::string family;
+  std::string set = "*";  // only the springs with both ends in it ("*": all)
+  std::string prefix;     // of the published quantities: "active.<family>[.<set>]"
   double fmax = 0.3;       // N
   double lc_ratio = 0.56;  // lc / l0
   bool alpha_is_constant = true;
@@ -61,6 +63,10 @@ class ActiveFiberLaw final : public myodem::Plugin {
  public:
   explicit ActiveFiberLaw(const Params& p) {
     config_.family = p.text("family");
+    config_.set = p.text("set");
+    config_.prefix = p.text("name");
+    if (config_.prefix.empty())
+      config_.prefix = "active." + config_.family + (config_.set == "*" ? "" : "." + config_.set);
     config_.fmax = p.non_negative("fmax");
     config_.lc_ratio = p.positive("lc_ratio");
     config_.alpha_is_constant = p.is_number("alpha");
@@ -85,16 +91,31 @@ class ActiveFiberLaw final : public myodem::Plugin {
                           "' has no bonds");
     const myodem::BondFamily& family = model.find_bond_family(config_.family);
 
-    // own copy of the springs and their critical elongation lc = ratio*l0
+    // own copy of the springs (those with both ends in `set`) and their
+    // critical elongation lc = ratio*l0
     record_ = std::make_shared<ActiveForceRecord>();
     record_->state = &model.state();
-    record_->first = family.first;
-    record_->second = family.second;
-    record_->rest_length = family.rest_length;
-    record_->critical_elongation.resize(family.rest_length.size());
-    for (std::size_t b = 0; b < family.rest_length.size(); ++b)
-      record_->critical_elongation[b] = config_.lc_ratio * family.rest_length[b];
-    threads_ = ctx.threads_for(family.rest_length.size());
+    if (config_.set == "*") {
+      record_->first = family.first;
+      record_->second = family.second;
+      record_->rest_length = family.rest_length;
+    } else {
+      std::vector<char> in(model.element_count(), 0);
+      for (Index e : model.set(config_.set)) in[e] = 1;
+      for (std::size_t b = 0; b < family.size(); ++b) {
+        if (!in[family.first[b]] || !in[family.second[b]]) continue;
+        record_->first.push_back(family.first[b]);
+        record_->second.push_back(family.second[b]);
+        record_->rest_length.push_back(family.rest_length[b]);
+      }
+      if (record_->first.empty())
+        throw myodem::Error("no spring of family '" + config_.family + "' has both ends in set '" + config_.set +
+                            "' (" + std::to_string(model.set(config_.set).size()) + " elements)");
+    }
+    record_->critical_elongation.resize(record_->rest_length.size());
+    for (std::size_t b = 0; b < record_->rest_length.size(); ++b)
+      record_->critical_elongation[b] = config_.lc_ratio * record_->rest_length[b];
+    threads_ = ctx.threads_for(record_->rest_length.size());
     if (threads_ > 1) split_by_element_ranges(model.state().size());
 
     // the activation: a constant or a quantity published earlier
@@ -113,24 +134,22 @@ class ActiveFiberLaw final : public myodem::Plugin {
     }
 
     std::shared_ptr<const ActiveForceRecord> record = record_;
+    const std::string springs = "the springs of family '" + config_.family + "'" +
+                                (config_.set == "*" ? "" : " in set '" + config_.set + "'");
     model.publish({force_name(), "N",
-                   "mean active force per spring of family '" +
-                       config_.family + "' (equation 1)",
+                   "mean active force per spring of " + springs + " (equation 1)",
                    [record] { return record->mean_force; }});
     // localisation on the descending limb (dl > 0): springs past the law's
     // peak, and springs stretched past its end (dl > lc: no active force);
     // springs shortened past its start (dl < -lc: no active force either)
     model.publish({descending_name(), "1",
-                   "fraction of the springs of family '" + config_.family +
-                       "' past the peak of equation 1 (dl > 0.01 lc)",
+                   "fraction of " + springs + " past the peak of equation 1 (dl > 0.01 lc)",
                    [record] { return record->fraction_past(0.01, true); }});
     model.publish({overstretched_name(), "1",
-                   "fraction of the springs of family '" + config_.family +
-                       "' stretched past the end of equation 1 (dl > lc)",
+                   "fraction of " + springs + " stretched past the end of equation 1 (dl > lc)",
                    [record] { return record->fraction_past(1.0, true); }});
     model.publish({compressed_name(), "1",
-                   "fraction of the springs of family '" + config_.family +
-                       "' shortened past the start of equation 1 (dl < -lc)",
+                   "fraction of " + springs + " shortened past the start of equation 1 (dl < -lc)",
                    [record] { return record->fraction_past(-1.0, false); }});
   }
 
@@ -199,10 +218,10 @@ class ActiveFiberLaw final : public myodem::Plugin {
   }
 
  private:
-  std::string force_name() const { return "active." + config_.family + ".force"; }
-  std::string descending_name() const { return "active." + config_.family + ".descending_fraction"; }
-  std::string overstretched_name() const { return "active." + config_.family + ".overstretched_fraction"; }
-  std::string compressed_name() const { return "active." + config_.family + ".compressed_fraction"; }
+  std::string force_name() const { return config_.prefix + ".force"; }
+  std::string descending_name() const { return config_.prefix + ".descending_fraction"; }
+  std::string overstretched_name() const { return config_.prefix + ".overstretched_fraction"; }
+  std::string compressed_name() const { return config_.prefix + ".compressed_fraction"; }
 
   // Task t (of threads_) computes the springs with an end in element range
   // t (equal element counts, as the host's loops split them when they have
@@ -239,7 +258,7 @@ myodem::PluginDescriptor descriptor() {
   d.name = "ActiveFiberLaw";
   d.summary = "active force/length law of muscle fiber springs (equation 1)";
   d.doc =
-      "Adds to every spring of a bond family the contractile force "
+      "Adds to every spring of a bond family (or those with both ends in `set`) the contractile force "
       "F = alpha*fmax*(1 - (dl/lc)^2) for -lc <= dl <= lc, 0 otherwise, with "
       "dl = l - l0 and lc = lc_ratio*l0 (Roux et al., equation 1). F pulls the "
       "two elements together, on top of the passive spring (BondSpring). "
@@ -258,6 +277,12 @@ myodem::PluginDescriptor descriptor() {
                              "activation: a number, or the name of a "
                              "published quantity (an AlphaRamp's name)",
                              true),
+      myodem::set_param("set", "*",
+                        "only the family's springs with both ends in this set (*: every spring): an activation "
+                        "area or a fiber type, e.g. a SelectRegion's set"),
+      myodem::string_param("name", "",
+                           "prefix of the published quantities (empty: active.<family>, or "
+                           "active.<family>.<set> with a set)"),
   };
   d.create = [](const Params& p) { return std::make_unique<ActiveFiberLaw>(p); };
   return d;

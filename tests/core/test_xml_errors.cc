@@ -1160,5 +1160,32 @@ TEST(XmlErrors, RunawayRunFailsAndKeepsWhatWasWritten) {
   EXPECT_NE(std::find(outputs.begin(), outputs.end(), "force.csv"), outputs.end()) << outputs.dump();
 }
 
+// SelectRegion's `where` is compiled when the experiment is read: a syntax
+// error or a name that is no variable is refused there, naming the
+// attribute and the variables it may use, before anything runs
+TEST(XmlErrors, ARegionsExpressionIsCheckedBeforeAnythingRuns) {
+  const std::string head = R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber fiber_springs="4"/>
+    <SelectRegion name="upper" of="fiber" where=")";
+  const std::string tail = R"("/>
+  </Step>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)";
+  expect_input_error(head + "w > 0" + tail, {4, "SelectRegion", "where", {"'w > 0'", "its variables: x, y, z"}});
+  expect_input_error(head + "z > (zmin + zmax" + tail, {4, "SelectRegion", "where", {"'z > (zmin + zmax'"}});
+  expect_input_error(head + " " + tail, {4, "SelectRegion", "where", {"bad expression", "empty"}});
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber fiber_springs="4"/>
+    <SelectRegion name="upper" of="fiber"/>
+  </Step>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {4, "SelectRegion", "where", {}});
+}
+
 }  // namespace
 }  // namespace myodem

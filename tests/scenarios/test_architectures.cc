@@ -157,6 +157,42 @@ TEST(Architectures, PennateForceFallsFrom20To40DegreesAndSteeperFibersShortenMor
   EXPECT_GT(shortening["40"], shortening["30"]);
 }
 
+// Activation areas (pennate_mtc.xml's active_region: SelectRegion's whole
+// fibers, ActiveFiberLaw on their set): the coarse 20-degree MTC with only
+// the fibers whose centre is above (proximal) or below (distal) the middle
+// activated. The model is symmetric under the half turn that swaps its
+// tendons, so each half's reaction at the moving grip is the other's at the
+// fixed one (measured 2.748953114 and 2.748953114 N, 2e-10 apart), and each
+// gives about half the whole MTC's force (measured 0.506 of 5.432 N; the
+// two halves together 1.2% more than the whole: the passive half is not
+// shortened by its neighbours'). Every fiber active (the default, "1") is
+// the model of the other tests (measured: the same force.csv, to the bits,
+// as the scenario before it had active_region).
+TEST(Architectures, PennateActivationAreasEachGiveHalfTheForce) {
+  const std::map<std::string, std::string> coarse = {{"fibers", "24"},      {"element_radius", "1e-3"},
+                                                     {"aponeurosis_layers", "1"}, {"finger_length", "1"},
+                                                     {"angle", "20"}};
+  std::map<std::string, double> reaction, fixed_reaction;
+  const std::map<std::string, std::string> regions = {
+      {"whole", "1"}, {"proximal", "z > (zmin + zmax) / 2"}, {"distal", "z < (zmin + zmax) / 2"}};
+  const std::map<std::string, double> measured = {{"whole", 0.754}, {"proximal", 0.382}, {"distal", 0.382}};
+  for (const auto& [region, where] : regions) {
+    test::TempDir dir{"area_" + region};
+    auto overrides = coarse;
+    overrides["active_region"] = where;
+    std::map<std::string, double> finals = {{"hold.reaction_fixed", 0.0}};
+    reaction[region] = max_isometric("pennate_mtc.xml", overrides, 24, measured.at(region), dir, 1, &finals);
+    fixed_reaction[region] = finals["hold.reaction_fixed"];
+  }
+  EXPECT_NEAR(reaction["proximal"], fixed_reaction["distal"], 1e-6 * reaction["proximal"]);
+  EXPECT_NEAR(reaction["distal"], fixed_reaction["proximal"], 1e-6 * reaction["distal"]);
+  for (const char* half : {"proximal", "distal"}) {
+    EXPECT_GT(reaction[half], 0.45 * reaction["whole"]) << half;
+    EXPECT_LT(reaction[half], 0.55 * reaction["whole"]) << half;
+  }
+  EXPECT_NEAR(reaction["proximal"] + reaction["distal"], reaction["whole"], 0.03 * reaction["whole"]);
+}
+
 // The ECM springs' section (`ecm_radius_ratio`, the MTC scenarios' Param;
 // 0.84 is the calibrated alternative of xml_scenarios/README.md) reaches
 // both ECM families and only them, in every MTC scenario, and the model
