@@ -22,7 +22,8 @@
   <Param name="force_paths" value="" doc="sets whose net force is broken down by force plugin at the end of each step, into force_paths.csv (e.g. tendon_top_whole,tendon_bottom_whole; empty: none)"/>
   <Param name="strain" value="0" unit="1" doc="target global strain (0: the maximal isometric force)"/>
   <Param name="alpha_max" value="1" unit="1" doc="activation level"/>
-  <Param name="active_region" value="1" doc="activation area: the fibers whose centre makes this expression of x, y, z, xmin ... zmax (m, the fibers' extent) non-zero are activated, the others stay passive (SelectRegion); 1: every fiber; e.g. z > (zmin + zmax) / 2, the proximal half"/>
+  <Param name="active_region" value="1" doc="activation area: the fibers (or, with active_select=elements, the fiber elements) whose position makes this expression of x, y, z, xmin ... zmax (m, the fibers' extent) non-zero are activated, the others stay passive (SelectRegion); 1: every fiber; e.g. z > (zmin + zmax) / 2, the proximal half"/>
+  <Param name="active_select" value="fibers" doc="fibers: whole fibers, by their centre; elements: each fiber element by its position (a fiber cut by the region is active in part: its passive part is stretched by the active one)"/>
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
   <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch (and after the ramp unless ramp_settle is given)"/>
   <Param name="ramp_duration" value="10" unit="s" doc="activation ramp (equation 2, dt)"/>
@@ -49,7 +50,7 @@
 
   <Step label="build">
     <BuildPennateMTC pennation_angle="${angle}" fibers="${fibers}" layers="${layers}" element_radius="${element_radius}" aponeurosis_layers="${aponeurosis_layers}" finger_length="${finger_length}" ecm_axial_angle="${ecm_axial_angle}" numbering="${numbering}" numbering_slabs="${numbering_slabs}"/>
-    <SelectRegion name="active" of="fibers" select="fibers" where="${active_region}"/>
+    <SelectRegion name="active" of="fibers" select="${active_select}" where="${active_region}"/>
   </Step>
 
   <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>

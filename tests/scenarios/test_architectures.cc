@@ -193,6 +193,30 @@ TEST(Architectures, PennateActivationAreasEachGiveHalfTheForce) {
   EXPECT_NEAR(reaction["proximal"] + reaction["distal"], reaction["whole"], 0.03 * reaction["whole"]);
 }
 
+// Activation areas in the aligned parallelepiped (16 fibers, active_region
+// of the equivalent MTC scenarios): half its fibers, side by side (x above
+// the middle, whole fibers), in parallel with the passive others, give half
+// the whole MTC's force (measured 2.3533 N against 4.7007 / 2 = 2.3504 N:
+// within 1%); the upper half of every fiber (active_select=elements), in
+// series with the passive lower half, 0.480 of the bound (measured 2.304
+// N: the active springs' pull goes round the passive half through the ECM
+// and the sheath; xml_scenarios/README.md, "Activation areas").
+TEST(Architectures, AlignedBoxHalfItsFibersActiveGiveHalfTheForce) {
+  std::map<std::string, double> force;
+  const std::map<std::string, std::vector<std::string>> regions = {
+      {"whole", {"1", "fibers", "0.979"}},
+      {"side", {"x > (xmin + xmax) / 2", "fibers", "0.490"}},
+      {"upper", {"z > (zmin + zmax) / 2", "elements", "0.480"}}};
+  for (const auto& [region, setting] : regions) {
+    test::TempDir dir{"box_area_" + region};
+    force[region] = max_isometric("mtc_parallelepiped_aligned.xml",
+                                  {{"fibers", "16"}, {"active_region", setting[0]}, {"active_select", setting[1]}},
+                                  16, std::stod(setting[2]), dir);
+  }
+  EXPECT_NEAR(force["side"], 0.5 * force["whole"], 0.01 * 0.5 * force["whole"]);
+  EXPECT_LT(force["upper"], force["side"]);
+}
+
 // The ECM springs' section (`ecm_radius_ratio`, the MTC scenarios' Param;
 // 0.84 is the calibrated alternative of xml_scenarios/README.md) reaches
 // both ECM families and only them, in every MTC scenario, and the model
