@@ -942,8 +942,18 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     } catch (...) {
       reader.fail(line, name, "", "the plugin's declare() failed (an exception that is not a std::exception)");
     }
-    for (std::size_t d = declared_before; d < declared.size(); ++d)
-      if (declared[d].kind == "quantity") instance->declared_quantities.push_back(declared[d].name);
+    for (std::size_t d = declared_before; d < declared.size(); ++d) {
+      // sets, families and quantities are named in comma-separated lists
+      // (force_paths, bond_families, quantities): a name that cannot be
+      // listed is refused here, on the element that makes it
+      const Declared& made = declared[d];
+      if (made.kind != "output" && (made.name.empty() || made.name.find(',') != std::string::npos))
+        reader.fail(line, name, "",
+                    "it would make the " + made.kind + " '" + made.name + "': " +
+                        (made.name.empty() ? "an empty name" : "a name with a comma, which no list can hold") +
+                        " (a prefix or name attribute of this element sets it)");
+      if (made.kind == "quantity") instance->declared_quantities.push_back(made.name);
+    }
     for (const auto& spec : descriptor->params) {
       const ParamValue& v = values[spec.name];
       switch (spec.type) {

@@ -1187,5 +1187,19 @@ TEST(XmlErrors, ARegionsExpressionIsCheckedBeforeAnythingRuns) {
                      {4, "SelectRegion", "where", {}});
 }
 
+// A set, family or quantity whose name has a comma could never be listed
+// (force_paths, bond_families, a ForceSensor's quantities): refused on the
+// element that would make it, before anything runs
+TEST(XmlErrors, ANameWithACommaIsRefusedOnTheElementThatMakesIt) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber prefix="left,"/>
+  </Step>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {3, "BuildFiber", "", {"'left,tendon_bottom'", "a name with a comma"}});
+}
+
 }  // namespace
 }  // namespace myodem
