@@ -20,6 +20,7 @@
   <Param name="alpha_max" value="1" unit="1" doc="activation level"/>
   <Param name="active_region" value="1" doc="activation area: the fibers (or, with active_select=elements, the fiber elements) whose position makes this expression of x, y, z, xmin ... zmax (m, the fibers' extent) non-zero are activated, the others stay passive (SelectRegion); 1: every fiber; e.g. x > (xmin + xmax) / 2, half the fibers side by side"/>
   <Param name="active_select" value="fibers" doc="fibers: whole fibers, by their centre; elements: each fiber element by its position (a fiber cut by the region is active in part: its passive part is stretched by the active one)"/>
+  <Param name="picture_highlight" value="" doc="sets the model picture draws in their own colours (yellow, then green ...), e.g. active to see the activation area; empty: none"/>
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
   <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch and after the ramp"/>
   <Param name="ramp_duration" value="10" unit="s" doc="activation ramp (equation 2, dt)"/>
@@ -61,7 +62,7 @@
   <PennationSensor name="pennation" axis="z"/>
   <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,pennation.mean_fiber_strain,kinetic_energy,elastic_energy,quasi_static,residual_force"/>
   <VtkWriter if="${pictures}" folder="vtk" every="${vtk_every}"/>
-  <ModelPicture if="${pictures}" file="model.png" hide="epimysium" title="${title}"/>
+  <ModelPicture if="${pictures}" file="model.png" hide="epimysium" title="${title}" highlight="${picture_highlight}"/>
 
   <Step label="stretch" duration="${stretch_duration}+${settle}" max_quasi_static="${max_quasi_static}" max_residual_force="${max_residual_force}"
         solver="${solver}" load_levels="${stretch_levels}" force_tolerance="${force_tolerance}" max_iterations="${max_iterations}"/>

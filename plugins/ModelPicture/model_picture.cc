@@ -41,6 +41,7 @@ struct ModelPictureConfig {
   double sphere_scale = 0.0;    // drawn radius / radius; 0 = 1, or 0.35 with bonds
   std::vector<std::string> hide;  // materials not drawn
   std::vector<std::string> bond_families;  // families whose bonds are drawn; empty: all
+  std::vector<std::string> highlight;  // sets drawn in their own colours (the first set holding an element wins)
 };
 
 // a gnuplot double-quoted string
@@ -77,6 +78,10 @@ std::string format(const char* fmt, double value) {
 constexpr unsigned kColours[] = {0xc0392b, 0x2e86c1, 0x27ae60, 0xf39c12, 0x8e44ad,
                                  0x16a085, 0xd35400, 0x7f8c8d, 0xe84393, 0x2c3e50};
 constexpr std::size_t kColourCount = sizeof kColours / sizeof *kColours;
+// colours of the highlighted sets 0, 1, ... (then again): none of the
+// first materials' (red muscle, blue tendon)
+constexpr unsigned kHighlightColours[] = {0xf1c40f, 0x27ae60, 0x8e44ad, 0xe67e22, 0x1abc9c, 0x34495e};
+constexpr std::size_t kHighlightCount = sizeof kHighlightColours / sizeof *kHighlightColours;
 
 struct FileCloser {
   void operator()(std::FILE* f) const {
@@ -155,6 +160,7 @@ class ModelPicture final : public myodem::Plugin {
     config_.sphere_scale = p.non_negative("sphere_scale");
     config_.hide = split_names(p.text("hide"));
     config_.bond_families = split_names(p.text("bond_families"));
+    config_.highlight = split_names(p.text("highlight"));
   }
 
   void declare(myodem::Declarations& d) const override {
@@ -183,6 +189,8 @@ class ModelPicture final : public myodem::Plugin {
       hidden_[index_of("hide", "material", "materials", name, names)] = true;
     const std::vector<std::string> families = ctx.model.bond_family_names();
     for (const std::string& name : config_.bond_families) index_of("bond_families", "bond family", "families", name, families);
+    const std::vector<std::string> sets = ctx.model.set_names();
+    for (const std::string& name : config_.highlight) index_of("highlight", "set", "sets", name, sets);
     if (config_.at_start) draw(ctx, pictures(ctx).front(), "start");
   }
 
@@ -245,11 +253,22 @@ class ModelPicture final : public myodem::Plugin {
       if (!is_hidden(s.material[i])) shown.push_back(i);
     if (shown.empty())
       throw myodem::Error("every element is of a hidden material, nothing to draw");
-    // the key's entries (the bonds, each material present, drawn or not):
-    // gnuplot stacks them, a row each, under the title
+    // the highlighted sets: each element's first set in `highlight` (-1: none)
+    std::vector<int> highlighted(n, -1);
+    for (std::size_t k = config_.highlight.size(); k-- > 0;)
+      for (myodem::Index i : model.set(config_.highlight[k])) highlighted[i] = static_cast<int>(k);
+    std::vector<std::size_t> per_highlight(config_.highlight.size(), 0);
+    for (std::size_t i : shown)
+      if (highlighted[i] >= 0) ++per_highlight[static_cast<std::size_t>(highlighted[i])];
+    // the key's entries (the bonds, each material present, drawn or not,
+    // each highlighted set drawn): gnuplot stacks them, a row each, under
+    // the title
     std::vector<char> present(std::max<std::size_t>(materials.size(), 1), 0);
-    for (std::size_t i = 0; i < n; ++i) present[s.material[i] < present.size() ? s.material[i] : 0] = 1;
-    const double key_rows = static_cast<double>(std::count(present.begin(), present.end(), 1) + (config_.bonds ? 1 : 0));
+    for (std::size_t i = 0; i < n; ++i)
+      if (highlighted[i] < 0 || is_hidden(s.material[i])) present[s.material[i] < present.size() ? s.material[i] : 0] = 1;
+    const double key_rows =
+        static_cast<double>(std::count(present.begin(), present.end(), 1) + (config_.bonds ? 1 : 0) +
+                            std::count_if(per_highlight.begin(), per_highlight.end(), [](std::size_t c) { return c > 0; }));
 
     // bounding box of the spheres (mm)
     constexpr double mm = 1e3;
@@ -326,7 +345,8 @@ class ModelPicture final : public myodem::Plugin {
     std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return depth[a] < depth[b]; });
 
     std::vector<std::size_t> per_material(std::max<std::size_t>(materials.size(), 1), 0);
-    for (std::size_t i : shown) ++per_material[s.material[i] < per_material.size() ? s.material[i] : 0];
+    for (std::size_t i : shown)
+      if (highlighted[i] < 0) ++per_material[s.material[i] < per_material.size() ? s.material[i] : 0];
     // and those not drawn, named in the key too (whatever the title says)
     std::vector<std::size_t> hidden_per_material(per_material.size(), 0);
     for (std::size_t i = 0; i < s.size(); ++i)
@@ -352,7 +372,9 @@ class ModelPicture final : public myodem::Plugin {
                    ctx.time, static_cast<unsigned long long>(ctx.step), config_.view_rot_x, config_.view_rot_z);
       for (std::size_t i : order) {
         const std::size_t m = s.material[i];
-        const unsigned base = kColours[m % kColourCount];
+        const unsigned base = highlighted[i] >= 0
+                                  ? kHighlightColours[static_cast<std::size_t>(highlighted[i]) % kHighlightCount]
+                                  : kColours[m % kColourCount];
         const double fog = d_hi > d_lo ? 0.35 * (d_hi - depth[i]) / (d_hi - d_lo) : 0.0;
         unsigned rgb = 0;
         for (int shift = 16; shift >= 0; shift -= 8) {
@@ -464,6 +486,13 @@ class ModelPicture final : public myodem::Plugin {
         gp += ", \\\n      keyentry with points pt 7 ps 2 lc rgb '" + std::string(colour) + "' title " +
               quote(name + " (" + std::to_string(per_material[m]) + ")");
       }
+      for (std::size_t k = 0; k < per_highlight.size(); ++k) {
+        if (per_highlight[k] == 0) continue;
+        char colour[16];
+        std::snprintf(colour, sizeof colour, "#%06x", kHighlightColours[k % kHighlightCount]);
+        gp += ", \\\n      keyentry with points pt 7 ps 2 lc rgb '" + std::string(colour) + "' title " +
+              quote("set " + config_.highlight[k] + " (" + std::to_string(per_highlight[k]) + ")");
+      }
       for (std::size_t m = 0; m < hidden_per_material.size(); ++m) {
         if (hidden_per_material[m] == 0) continue;
         const std::string name = m < materials.size() ? materials[m].name : "?";
@@ -535,6 +564,9 @@ myodem::PluginDescriptor descriptor() {
       myodem::string_param("bond_families", "",
                            "with bonds: comma-separated bond families whose bonds are drawn (e.g. fiber); "
                            "empty: all"),
+      myodem::string_param("highlight", "",
+                           "comma-separated sets drawn in their own colours (yellow, green, ...), e.g. an "
+                           "activation area; an element in several takes the first's; empty: none"),
   };
   d.create = [](const Params& p) { return std::make_unique<ModelPicture>(p); };
   return d;

@@ -464,6 +464,45 @@ TEST_F(Outputs, ModelPictureHidesMaterialsByName) {
   EXPECT_NE(bad.record().message.find("did you mean 'tendon'"), std::string::npos) << bad.record().message;
 }
 
+// highlight: the elements of a set drawn in the set's colour (the first
+// listed set's for an element in two), counted in the key apart from their
+// material; seen from above on a one-layer lattice, where no element is
+// lightened with depth, so the data's colours are the palette's own
+TEST_F(Outputs, ModelPictureHighlightsSetsInTheirOwnColours) {
+  auto r = run("<Step label=\"build\"><BuildLattice nx=\"6\" ny=\"4\" nz=\"1\"/>\n"
+               "<SelectRegion name=\"right\" where=\"x > (xmin + xmax) / 2\"/>\n"
+               "<SelectRegion name=\"corner\" where=\"x > (xmin + xmax) / 2 &amp;&amp; y == ymin\"/></Step>\n"
+               "<BondSpring family=\"lattice\" young_modulus=\"1e3\"/>\n"
+               "<ModelPicture file=\"sets.png\" view_rot_x=\"0\" view_rot_z=\"0\" highlight=\"corner, right\"/>\n"
+               "<Step label=\"hold\" duration=\"1e-6\" time_step=\"2e-7\"/>\n");
+  ASSERT_EQ(r.record().status, "completed") << r.record().message;
+  EXPECT_TRUE(is_png(dir / "run" / "sets.png"));
+  const std::string script = test::read_text(dir / "run" / "sets.gp");
+  // 24 elements: x > the middle is 3 columns of 4 (12), the corner 3 of them
+  EXPECT_NE(script.find("set corner (3)"), std::string::npos) << script;
+  EXPECT_NE(script.find("set right (9)"), std::string::npos) << script;
+  EXPECT_NE(script.find("lattice (12)"), std::string::npos) << script;
+  std::map<unsigned long, int> colours;
+  std::istringstream data(test::read_text(dir / "run" / "sets.dat"));
+  for (std::string line; std::getline(data, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream fields(line);
+    double x, y, z, radius, drawn;
+    unsigned long rgb;
+    fields >> x >> y >> z >> radius >> drawn >> rgb;
+    ++colours[rgb];
+  }
+  EXPECT_EQ(colours[0xf1c40f], 3);   // corner: the first highlight colour
+  EXPECT_EQ(colours[0x27ae60], 9);   // right: the second
+  EXPECT_EQ(colours[0xc0392b], 12);  // the rest: the first material's
+  auto bad = run("<Step label=\"build\"><BuildFiber/></Step>\n<ModelPicture highlight=\"fibre\"/>\n"
+                 "<Step label=\"hold\" duration=\"1e-6\" time_step=\"2e-7\"/>\n",
+                 "bad_highlight");
+  EXPECT_EQ(bad.record().status, "failed");
+  EXPECT_NE(bad.record().message.find("attribute 'highlight': no set 'fibre'"), std::string::npos)
+      << bad.record().message;
+}
+
 TEST_F(Outputs, ModelPictureNeverOverwritesAPicture) {
   test::write_text(dir / "run" / "model.png", "mine");
   auto r = run("<Step label=\"build\"><BuildFiber/></Step>\n<ModelPicture/>\n"
