@@ -185,6 +185,48 @@ TEST_F(Regions, ActiveFiberLawWithASetActivatesOnlyThatRegion) {
   EXPECT_FALSE(model.has_quantity("active.fiber.force"));
 }
 
+// Two fiber types on one family: each law with its set and its fmax, their
+// quantities apart (active.fiber.<set>.*); a spring with an end in each set
+// gets neither
+TEST_F(Regions, TwoLawsOnOneFamilyEachActOnTheirOwnSet) {
+  auto r = run(R"xml(<SelectRegion name="upper" of="fiber" where="z > zmin + 0.55 * (zmax - zmin)"/>
+    <SelectRegion name="lower" of="fiber" where="z &lt; zmin + 0.45 * (zmax - zmin)"/>)xml",
+               R"xml(<ActiveFiberLaw family="fiber" set="upper" fmax="0.3"/>
+  <ActiveFiberLaw family="fiber" set="lower" fmax="0.1"/>)xml",
+               "types");
+  ASSERT_EQ(r.record().status, "completed") << r.record().message;
+  Model& model = r.model();
+  State& s = model.state();
+  const BondFamily& fiber = model.find_bond_family("fiber");
+  const std::set<Index> upper(model.set("upper").begin(), model.set("upper").end());
+  const std::set<Index> lower(model.set("lower").begin(), model.set("lower").end());
+  // back at the built positions (the run moved them a little): dl = 0
+  s.px = s.x0;
+  s.py = s.y0;
+  s.pz = s.z0;
+  std::fill(s.fz.begin(), s.fz.end(), 0.0);
+  OdeContacts contacts;
+  Context ctx{model, contacts};
+  for (const auto& instance : r.experiment->instances)
+    if (instance->descriptor && instance->descriptor->name == "ActiveFiberLaw") instance->plugin->force(ctx);
+  // at the built lengths (dl = 0) every active spring carries its fmax
+  std::vector<double> expected(s.size(), 0.0);
+  std::size_t in_upper = 0, in_lower = 0;
+  for (std::size_t b = 0; b < fiber.size(); ++b) {
+    const Index i = fiber.first[b], j = fiber.second[b];
+    const double F = upper.count(i) && upper.count(j) ? 0.3 : lower.count(i) && lower.count(j) ? 0.1 : 0.0;
+    in_upper += F == 0.3;
+    in_lower += F == 0.1;
+    expected[i] += F;
+    expected[j] -= F;
+  }
+  EXPECT_EQ(in_upper, 4u);
+  EXPECT_EQ(in_lower, 4u);
+  for (std::size_t e = 0; e < s.size(); ++e) EXPECT_NEAR(s.fz[e], expected[e], 1e-12) << "element " << e;
+  EXPECT_NEAR(model.quantity("active.fiber.upper.force").value(), 0.3, 1e-12);
+  EXPECT_NEAR(model.quantity("active.fiber.lower.force").value(), 0.1, 1e-12);
+}
+
 // A set with no spring of the family in it is refused, naming both
 TEST_F(Regions, ActiveFiberLawRefusesASetWithNoSpringOfItsFamily) {
   auto r = run(R"(<SelectRegion name="top_end" of="fiber" where="z == zmax"/>)",
