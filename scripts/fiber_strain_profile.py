@@ -92,18 +92,26 @@ def last_snapshot(folder):
 
 
 def lc_ratio_of_run(folder, family):
-    """lc_ratio of the run's ActiveFiberLaw on `family` (experiment.xml), or None."""
+    """lc_ratio of the run's ActiveFiberLaws on `family` (experiment.xml), or None.
+
+    Several laws on the family (activation areas, fiber types) must agree:
+    the profile has one lc for every spring; if they do not, --lc-ratio is
+    asked for."""
     try:
         root = ET.parse(os.path.join(folder, "experiment.xml")).getroot()
     except (OSError, ET.ParseError):
         return None
+    ratios = set()
     for law in root.iter("ActiveFiberLaw"):
         if law.get("family", "fiber") == family:
             try:
-                return float(law.get("lc_ratio", "0.56"))
+                ratios.add(float(law.get("lc_ratio", "0.56")))
             except ValueError:
                 return None
-    return None
+    if len(ratios) > 1:
+        fail(f"{folder}: the ActiveFiberLaws on family '{family}' have lc_ratio "
+             f"{', '.join(str(r) for r in sorted(ratios))}; give the one to use with --lc-ratio")
+    return ratios.pop() if ratios else None
 
 
 def read_vtp(path):

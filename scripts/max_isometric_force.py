@@ -46,7 +46,8 @@ as are strain, angle and construction (the table's own: 0 strain,
 Figure 4's angles and --angles, --construction).
 The table gives, for each run, the fraction of its fiber springs left
 overstretched past lc at the end (ActiveFiberLaw's
-active.fiber.overstretched_fraction: where the fibers localised;
+active.fiber.overstretched_fraction: where the fibers localised; with
+--set active_region=..., of the active fibers' springs only;
 scripts/fiber_strain_profile.py shows where along them), and the MTCs'
 mean fiber angle and end-to-end fiber strain at the end
 (PennationSensor's pennation.mean_angle and pennation.mean_fiber_strain:

@@ -24,7 +24,7 @@
   <Param name="alpha_max" value="1" unit="1" doc="activation level"/>
   <Param name="active_region" value="1" doc="activation area: the fibers (or, with active_select=elements, the fiber elements) whose position makes this expression of x, y, z, xmin ... zmax (m, the fibers' extent) non-zero are activated, the others stay passive (SelectRegion); 1: every fiber; e.g. z > (zmin + zmax) / 2, the proximal half"/>
   <Param name="active_select" value="fibers" doc="fibers: whole fibers, by their centre; elements: each fiber element by its position (a fiber cut by the region is active in part: its passive part is stretched by the active one)"/>
-  <Param name="picture_highlight" value="" doc="sets the model picture draws in their own colours (yellow, then green ...), e.g. active to see the activation area; empty: none"/>
+  <Param name="picture_highlight" value="" doc="sets the model picture draws in their own colours (yellow, then green ...), e.g. fibers_active to see the activation area; empty: none"/>
   <Param name="stretch_duration" value="1" unit="s" doc="time to reach the target strain"/>
   <Param name="settle" value="0.5" unit="s" doc="hold time after the stretch (and after the ramp unless ramp_settle is given)"/>
   <Param name="ramp_duration" value="10" unit="s" doc="activation ramp (equation 2, dt)"/>
@@ -51,7 +51,7 @@
 
   <Step label="build">
     <BuildPennateMTC pennation_angle="${angle}" fibers="${fibers}" layers="${layers}" element_radius="${element_radius}" aponeurosis_layers="${aponeurosis_layers}" finger_length="${finger_length}" ecm_axial_angle="${ecm_axial_angle}" numbering="${numbering}" numbering_slabs="${numbering_slabs}"/>
-    <SelectRegion name="active" of="fibers" select="${active_select}" where="${active_region}"/>
+    <SelectRegion name="fibers_active" of="fibers" select="${active_select}" where="${active_region}"/>
   </Step>
 
   <BondSpring family="fiber" young_modulus="37.44e3" compression_ratio="1e-3"/>
@@ -64,7 +64,7 @@
   <SphereContact set="fibers" stiffness="${contact_stiffness}" skin="${contact_skin}"/>
   <IsometricHold name="hold" fixed="tendon_bottom" moving="tendon_top" strain="${strain}" stretch_duration="${stretch_duration}"/>
   <AlphaRamp name="alpha" alpha_max="${alpha_max}" duration="${ramp_duration}" start="${stretch_duration}+${settle}"/>
-  <ActiveFiberLaw family="fiber" set="active" name="active.fiber" alpha="alpha" fmax="0.3" lc_ratio="0.56"/>
+  <ActiveFiberLaw family="fiber" set="fibers_active" name="active.fiber" alpha="alpha" fmax="0.3" lc_ratio="0.56"/>
   <PennationSensor name="pennation" axis="z"/>
   <ForceSensor file="force.csv" every="10000" quantities="hold.reaction,hold.strain,alpha,pennation.mean_angle,pennation.mean_fiber_strain,kinetic_energy,elastic_energy,quasi_static,residual_force"/>
   <VtkWriter if="${pictures}" folder="vtk" every="${vtk_every}"/>

@@ -942,18 +942,8 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
     } catch (...) {
       reader.fail(line, name, "", "the plugin's declare() failed (an exception that is not a std::exception)");
     }
-    for (std::size_t d = declared_before; d < declared.size(); ++d) {
-      // sets, families and quantities are named in comma-separated lists
-      // (force_paths, bond_families, quantities): a name that cannot be
-      // listed is refused here, on the element that makes it
-      const Declared& made = declared[d];
-      if (made.kind != "output" && (made.name.empty() || made.name.find(',') != std::string::npos))
-        reader.fail(line, name, "",
-                    "it would make the " + made.kind + " '" + made.name + "': " +
-                        (made.name.empty() ? "an empty name" : "a name with a comma, which no list can hold") +
-                        " (a prefix or name attribute of this element sets it)");
-      if (made.kind == "quantity") instance->declared_quantities.push_back(made.name);
-    }
+    for (std::size_t d = declared_before; d < declared.size(); ++d)
+      if (declared[d].kind == "quantity") instance->declared_quantities.push_back(declared[d].name);
     for (const auto& spec : descriptor->params) {
       const ParamValue& v = values[spec.name];
       switch (spec.type) {
@@ -1176,15 +1166,24 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
   }
 
   // 4b. what would clash only once the run has started (and its folder is
-  // made): a quantity published twice, two outputs into one file, an output
+  // made): a set, family or quantity name that no list can hold, a set made
+  // twice, a quantity published twice, two outputs into one file, an output
   // into myodem's own files
   {
-    // the first declaration of a quantity or an output is the one; a
+    for (const Declared& d : declared)
+      // sets, families and quantities are named in comma-separated lists
+      // (force_paths, bond_families, quantities)
+      if (d.kind != "output" && (d.name.empty() || d.name.find(',') != std::string::npos))
+        reader.fail(d.line, d.element, "",
+                    "it would make the " + d.kind + " '" + d.name + "': " +
+                        (d.name.empty() ? "an empty name" : "a name with a comma, which no list can hold") +
+                        " (an attribute of this element, a prefix or a name, sets it)");
+    // the first declaration of a set, a quantity or an output is the one; a
     // second is refused
     std::map<std::pair<std::string, std::string>, const Declared*> first;
     for (const Declared& d : declared) {
       const bool output = d.kind == "output";
-      if (!output && d.kind != "quantity") continue;
+      if (!output && d.kind != "quantity" && d.kind != "set") continue;
       const std::string key = output ? std::filesystem::path(d.name).lexically_normal().string() : d.name;
       if (output && (key == "run.json" || key == "experiment.xml" ||
                      (key.rfind("state-", 0) == 0 && std::filesystem::path(key).extension() == ".bin")))
@@ -1192,10 +1191,11 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
       const auto [at, fresh] = first.emplace(std::make_pair(d.kind, key), &d);
       if (!fresh)
         reader.fail(d.line, d.element, "",
-                    (output ? "writes '" : "publishes quantity '") + d.name + "', which <" + at->second->element +
-                        "> at line " + std::to_string(at->second->line) +
+                    (output ? "writes '" : d.kind == "set" ? "makes set '" : "publishes quantity '") + d.name +
+                        "', which <" + at->second->element + "> at line " + std::to_string(at->second->line) +
                         (output ? " writes already; give each output its own name"
-                                : " publishes already (two instances of one plugin on the same thing?)"));
+                         : d.kind == "set" ? " makes already; give each set its own name"
+                                           : " publishes already (two instances of one plugin on the same thing?)"));
     }
   }
 

@@ -1,6 +1,6 @@
 #!/bin/sh
 # docs/figures/activation_areas.png: activation areas as the MTC scenarios'
-# pictures show them (the set `active` in yellow): the pennate MTC at 20 deg
+# pictures show them (the set `fibers_active` in yellow): the pennate MTC at 20 deg
 # with the fibers of its proximal half active, and the aligned
 # parallelepiped with half its fibers, side by side. The paper's resolution,
 # built only (a few time steps); ImageMagick's convert and montage put the
@@ -18,7 +18,7 @@ trap 'rm -rf "$work"' EXIT
 draw() {  # scenario, region, title
   "$myodem" run "$root/xml_scenarios/$1.xml" --quiet --out "$work/$1" --set strain=0 --set stretch_duration=1e-6 \
     --set settle=0 --set ramp_duration=1e-6 --set vtk_every=1000000000 --set "active_region=$2" \
-    --set picture_highlight=active --set "title=$3"
+    --set picture_highlight=fibers_active --set "title=$3"
   convert "$work/$1/model.png" -trim +repage "$work/$1.png"
 }
 draw pennate_mtc "z > (zmin + zmax) / 2" "Pennate MTC, 20 deg: proximal half active"

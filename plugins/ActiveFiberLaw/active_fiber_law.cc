@@ -64,6 +64,9 @@ class ActiveFiberLaw final : public myodem::Plugin {
   explicit ActiveFiberLaw(const Params& p) {
     config_.family = p.text("family");
     config_.set = p.text("set");
+    if (config_.set.find(',') != std::string::npos)
+      throw myodem::ParamError("set", "one set, not a list ('" + config_.set +
+                                          "'): give each area its own ActiveFiberLaw, or make one set of them");
     config_.prefix = p.text("name");
     if (config_.prefix.empty())
       config_.prefix = "active." + config_.family + (config_.set == "*" ? "" : "." + config_.set);
@@ -110,7 +113,8 @@ class ActiveFiberLaw final : public myodem::Plugin {
       }
       if (record_->first.empty())
         throw myodem::Error("no spring of family '" + config_.family + "' has both ends in set '" + config_.set +
-                            "' (" + std::to_string(model.set(config_.set).size()) + " elements)");
+                            "' (" + std::to_string(model.set(config_.set).size()) +
+                            (model.set(config_.set).size() == 1 ? " element)" : " elements)"));
     }
     record_->critical_elongation.resize(record_->rest_length.size());
     for (std::size_t b = 0; b < record_->rest_length.size(); ++b)

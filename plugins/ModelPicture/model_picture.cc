@@ -322,7 +322,8 @@ class ModelPicture final : public myodem::Plugin {
     // top, and the top tic label reaches a few pixels above the box; with
     // 200 px a side view's top label touched the key); 2 x 18 px more for
     // each further row
-    const double room = H - 240.0 - 36.0 * std::max(0.0, key_rows - 3.0);
+    // (at least 30% of the height, for a small picture: height >= 100)
+    const double room = std::max(H - 240.0 - 36.0 * std::max(0.0, key_rows - 3.0), 0.3 * H);
     const double view_scale =
         std::clamp(std::min(0.8 * W / (box_w * px_per_unit), room / (box_h * px_per_unit)), 0.02, 3.0);
     const double px_per_mm = px_per_unit * view_scale * to_units;

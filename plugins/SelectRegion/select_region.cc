@@ -32,6 +32,7 @@ class SelectRegion final : public myodem::Plugin {
     if (name_.empty()) throw myodem::ParamError("name", "must not be empty");
     if (name_.find(',') != std::string::npos)
       throw myodem::ParamError("name", "'" + name_ + "' has a comma: set names are listed with commas elsewhere");
+    if (name_ == "*") throw myodem::ParamError("name", "'*' means every element where a set is asked for");
   }
 
   void declare(myodem::Declarations& d) const override { d.creates_set(name_); }
@@ -74,6 +75,10 @@ class SelectRegion final : public myodem::Plugin {
     };
 
     std::vector<Index> selected;
+    // select="fibers": the fibers tried, and their centres' extent (for the
+    // message of an empty region)
+    std::size_t fibers_tried = 0;
+    std::array<double, 6> centres = {INFINITY, -INFINITY, INFINITY, -INFINITY, INFINITY, -INFINITY};
     if (!whole_fibers_) {
       for (std::size_t e = 0; e < n; ++e)
         if (candidate[e] && inside(s.px[e], s.py[e], s.pz[e])) selected.push_back(static_cast<Index>(e));
@@ -93,19 +98,33 @@ class SelectRegion final : public myodem::Plugin {
           c[2] += s.pz[e];
         }
         const double inv = 1.0 / static_cast<double>(fiber.size());
-        if (!inside(c[0] * inv, c[1] * inv, c[2] * inv)) continue;
+        for (int a = 0; a < 3; ++a) {
+          c[a] *= inv;
+          centres[2 * a] = std::min(centres[2 * a], c[a]);
+          centres[2 * a + 1] = std::max(centres[2 * a + 1], c[a]);
+        }
+        ++fibers_tried;
+        if (!inside(c[0], c[1], c[2])) continue;
         for (Index e : fiber)
           if (candidate[e]) in[e] = 1;
       }
       for (std::size_t e = 0; e < n; ++e)
         if (in[e]) selected.push_back(static_cast<Index>(e));
     }
-    if (selected.empty())
-      throw myodem::Error("SelectRegion '" + name_ + "': where='" + where_.text() + "' selects no " +
-                          (whole_fibers_ ? "fiber" : "element") + " of the " + std::to_string(candidates) +
-                          " candidates (" + (every_element() ? std::string("every element") : "set '" + of_ + "'") +
-                          ", x " + mm(box[0]) + ".." + mm(box[1]) + ", y " + mm(box[2]) + ".." + mm(box[3]) +
-                          ", z " + mm(box[4]) + ".." + mm(box[5]) + " mm)");
+    if (selected.empty()) {
+      auto extent = [](const std::array<double, 6>& b) {
+        return "x " + mm(b[0]) + ".." + mm(b[1]) + ", y " + mm(b[2]) + ".." + mm(b[3]) + ", z " + mm(b[4]) + ".." +
+               mm(b[5]) + " mm";
+      };
+      const std::string from = every_element() ? std::string("every element") : "set '" + of_ + "'";
+      throw myodem::Error(
+          "SelectRegion '" + name_ + "': where='" + where_.text() + "' selects " +
+          (whole_fibers_ ? "no fiber of the " + std::to_string(fibers_tried) + " (their centres: " + extent(centres) +
+                               "; the " + std::to_string(candidates) + " candidate elements of " + from + ": " +
+                               extent(box) + ")"
+                         : "no element of the " + std::to_string(candidates) + " candidates (" + from + ", " +
+                               extent(box) + ")"));
+    }
     model.define_set(name_, std::move(selected));
   }
 
@@ -134,7 +153,8 @@ myodem::PluginDescriptor descriptor() {
       "when it builds, makes `where` non-zero; with select=\"fibers\", every element of `of` in a "
       "fiber whose centre (the mean position of its elements) does. `where` is an expression of x, "
       "y, z (m) and of the candidates' extent xmin, xmax, ymin, ymax, zmin, zmax (m), e.g. "
-      "\"z > (zmin + zmax) / 2\" (in an XML attribute write < as &lt;; a --set value as it is). "
+      "\"z > (zmin + zmax) / 2\" (in an XML attribute write < as &lt; and && as &amp;&amp;; a --set value "
+      "as it is). "
       "Write it in a build Step after the builder; an ActiveFiberLaw "
       "with set=\"name\" then activates only that region (activation areas, fiber types).";
   d.phases = myodem::phases_of<SelectRegion>();
@@ -142,7 +162,7 @@ myodem::PluginDescriptor descriptor() {
       myodem::string_param("name", "", "name of the set defined (required, no comma)"),
       myodem::string_param("where", "",
                            "expression of x, y, z and xmin ... zmax (m), non-zero inside, e.g. "
-                           "\"z > (zmin + zmax) / 2\" (in XML, &lt; for <)"),
+                           "\"z > (zmin + zmax) / 2\" (in XML, &lt; for < and &amp;&amp; for &&)"),
       myodem::set_param("of", "*", "the set the elements are chosen from (*: every element)"),
       myodem::choice_param("select", "elements", {"elements", "fibers"},
                            "elements: each element by its position; fibers: whole fibers, by their centre"),

@@ -408,7 +408,7 @@ TEST(Cli, CheckValidatesAndSaysWhatWouldRun) {
             2)
       << output;
   for (const char* part : {"<Experiment>: attribute 'force_paths': unknown set 'fibrs' (did you mean 'fibers'?)",
-                           ", mtj, fiber_0 ... fiber_399 (400), active (from --set force_paths=fibrs)"})
+                           ", mtj, fiber_0 ... fiber_399 (400), fibers_active (from --set force_paths=fibrs)"})
     EXPECT_NE(output.find(part), std::string::npos) << part << "\n" << output;
 }
 

@@ -1184,7 +1184,7 @@ TEST(XmlErrors, ARegionsExpressionIsCheckedBeforeAnythingRuns) {
   <Step label="hold" duration="0.002"/>
 </Experiment>
 )",
-                     {4, "SelectRegion", "where", {}});
+                     {4, "SelectRegion", "where", {"missing required attribute"}});
 }
 
 // A set, family or quantity whose name has a comma could never be listed
@@ -1199,6 +1199,41 @@ TEST(XmlErrors, ANameWithACommaIsRefusedOnTheElementThatMakesIt) {
 </Experiment>
 )",
                      {3, "BuildFiber", "", {"'left,tendon_bottom'", "a name with a comma"}});
+  // a quantity (AlphaRamp's name), and ActiveFiberLaw's set given a list
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <AlphaRamp name="a,b"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "AlphaRamp", "", {"the quantity 'a,b'", "a name with a comma"}});
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber/>
+  </Step>
+  <BondSpring family="fiber" young_modulus="1e3"/>
+  <ActiveFiberLaw family="fiber" set="fiber,tendon"/>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {6, "ActiveFiberLaw", "set", {"one set, not a list"}});
+}
+
+// Two elements making one set: refused before anything runs, naming both
+// (at the build it would fail with the run folder made)
+TEST(XmlErrors, ASetMadeTwiceIsRefusedBeforeAnythingRuns) {
+  expect_input_error(R"(<Experiment format="1">
+  <Step label="build">
+    <BuildFiber fiber_springs="4"/>
+    <SelectRegion name="upper" of="fiber" where="z > 0"/>
+    <SelectRegion name="upper" of="fiber" where="z > 1"/>
+  </Step>
+  <Step label="hold" duration="0.002"/>
+</Experiment>
+)",
+                     {5, "SelectRegion", "", {"makes set 'upper', which <SelectRegion> at line 4 makes already"}});
 }
 
 }  // namespace

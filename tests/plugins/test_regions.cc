@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -22,9 +23,18 @@ TEST(Expression, EvaluatesItsVariablesAndRefusesOtherNames) {
   const Expression f("2 * pi * sqrt(x) + max(x, 3)", {"x"});
   EXPECT_DOUBLE_EQ(f(std::vector<double>{4.0}), 4.0 * M_PI + 4.0);
   EXPECT_DOUBLE_EQ(f(std::vector<double>{1.0}), 2.0 * M_PI + 3.0);
-  // an Expression moved keeps its variables bound (muparser holds pointers)
-  Expression moved = Expression("x * x", {"x"});
-  EXPECT_EQ(moved(std::vector<double>{3.0}), 9.0);
+  // an Expression moved keeps its variables bound (muparser holds pointers
+  // into it): moved into a new one, then assigned over another, and in a
+  // vector that grows
+  Expression a("x * x + y", {"x", "y"});
+  Expression b(std::move(a));
+  Expression c("1", {});
+  c = std::move(b);
+  EXPECT_EQ(c(std::vector<double>{3.0, 1.0}), 10.0);
+  EXPECT_EQ(c(std::vector<double>{2.0, 0.5}), 4.5);
+  std::vector<Expression> many;
+  for (int k = 0; k < 20; ++k) many.emplace_back("x + " + std::to_string(k), std::vector<std::string>{"x"});
+  for (int k = 0; k < 20; ++k) EXPECT_EQ(many[k](std::vector<double>{100.0}), 100.0 + k);
   auto message = [](const std::string& text, const std::vector<std::string>& names) {
     try {
       Expression bad(text, names);
@@ -64,8 +74,9 @@ class Regions : public ::testing::Test {
   }
 };
 
-// Each element by its position, against an independent count; `of`
-// restricts the candidates and the extent the expression sees
+// Each element by its position as built (State::z0), against an
+// independent count; `of` restricts the candidates and the extent the
+// expression sees
 TEST_F(Regions, SelectRegionSelectsTheElementsWhoseBuiltPositionSatisfiesWhere) {
   auto r = run(R"xml(<SelectRegion name="upper" of="fiber" where="z > zmin + 0.55 * (zmax - zmin)"/>
     <SelectRegion name="all_low" where="z &lt; zmin + 0.01"/>)xml",
@@ -76,20 +87,20 @@ TEST_F(Regions, SelectRegionSelectsTheElementsWhoseBuiltPositionSatisfiesWhere) 
   const std::vector<Index>& fiber = model.set("fiber");
   double zmin = INFINITY, zmax = -INFINITY;
   for (Index e : fiber) {
-    zmin = std::min(zmin, s.pz[e]);
-    zmax = std::max(zmax, s.pz[e]);
+    zmin = std::min(zmin, s.z0[e]);
+    zmax = std::max(zmax, s.z0[e]);
   }
   std::set<Index> expected;
   for (Index e : fiber)
-    if (s.pz[e] > zmin + 0.55 * (zmax - zmin)) expected.insert(e);
+    if (s.z0[e] > zmin + 0.55 * (zmax - zmin)) expected.insert(e);
   const std::vector<Index>& upper = model.set("upper");
   EXPECT_EQ(std::set<Index>(upper.begin(), upper.end()), expected);
   EXPECT_EQ(upper.size(), 5u);  // of the 11 fiber elements, those at 0.6 .. 1 of the height
   // every element (the tendons too), the extent being the whole model's
   double all_min = INFINITY;
-  for (std::size_t e = 0; e < s.size(); ++e) all_min = std::min(all_min, s.pz[e]);
+  for (std::size_t e = 0; e < s.size(); ++e) all_min = std::min(all_min, s.z0[e]);
   std::size_t low = 0;
-  for (std::size_t e = 0; e < s.size(); ++e) low += s.pz[e] < all_min + 0.01;
+  for (std::size_t e = 0; e < s.size(); ++e) low += s.z0[e] < all_min + 0.01;
   EXPECT_EQ(model.set("all_low").size(), low);
   EXPECT_GT(low, 1u);
 }
@@ -112,8 +123,8 @@ TEST_F(Regions, SelectRegionTakesWholeFibersByTheirCentre) {
   const State& s = model.state();
   double zmin = INFINITY, zmax = -INFINITY;
   for (Index e : model.set("fibers")) {
-    zmin = std::min(zmin, s.pz[e]);
-    zmax = std::max(zmax, s.pz[e]);
+    zmin = std::min(zmin, s.z0[e]);
+    zmax = std::max(zmax, s.z0[e]);
   }
   const std::vector<Index>& proximal = model.set("proximal");
   const std::set<Index> in(proximal.begin(), proximal.end());
@@ -122,7 +133,7 @@ TEST_F(Regions, SelectRegionTakesWholeFibersByTheirCentre) {
     double centre = 0;
     std::size_t count = 0;
     for (Index e : fiber) {
-      centre += s.pz[e];
+      centre += s.z0[e];
       count += in.count(e);
     }
     centre /= static_cast<double>(fiber.size());
@@ -140,7 +151,7 @@ TEST_F(Regions, SelectRegionTakesWholeFibersByTheirCentre) {
 TEST_F(Regions, AnEmptyRegionIsRefusedWithTheCandidatesExtent) {
   auto r = run(R"(<SelectRegion name="none" of="fiber" where="z > zmax"/>)", "", "empty");
   EXPECT_EQ(r.record().status, "failed");
-  EXPECT_NE(r.record().message.find("selects no element of the 11 candidates (set 'fiber'"), std::string::npos)
+  EXPECT_NE(r.record().message.find("selects no element of the 11 candidates (set 'fiber', x "), std::string::npos)
       << r.record().message;
 }
 
@@ -227,12 +238,38 @@ TEST_F(Regions, TwoLawsOnOneFamilyEachActOnTheirOwnSet) {
   EXPECT_NEAR(model.quantity("active.fiber.lower.force").value(), 0.1, 1e-12);
 }
 
+// With threads, ActiveFiberLaw splits its set's springs by element ranges
+// as it does a whole family's (3 threads cut the coarse pennate MTC's
+// fibers): with its proximal half active, a run on 3 threads repeats its
+// bits, and gives the one-thread reactions within 1e-9 (the other force
+// plugins sum in another order on threads: README, "Threads")
+TEST_F(Regions, AnActivationAreaOnThreadsRepeatsItsBitsAndGivesTheOneThreadForce) {
+  std::vector<double> reaction, fixed;
+  int run_index = 0;
+  for (int threads : {1, 3, 3}) {
+    auto r = test::run_experiment(
+        test::scenario("pennate_mtc.xml"),
+        {{"fibers", "24"}, {"element_radius", "1e-3"}, {"aponeurosis_layers", "1"}, {"finger_length", "1"},
+         {"strain", "0"}, {"stretch_duration", "2e-4"}, {"settle", "0"}, {"ramp_duration", "1.5e-3"},
+         {"mass_scaling", "3e-6"}, {"pictures", "0"}, {"active_region", "z > (zmin + zmax) / 2"}},
+        dir / ("run" + std::to_string(run_index++)), threads);
+    ASSERT_EQ(r.record().status, "completed") << r.record().message;
+    reaction.push_back(r.final("activate", "hold.reaction"));
+    fixed.push_back(r.final("activate", "hold.reaction_fixed"));
+  }
+  EXPECT_GT(reaction[0], 0.1);  // the area pulls
+  EXPECT_EQ(reaction[2], reaction[1]);
+  EXPECT_EQ(fixed[2], fixed[1]);
+  EXPECT_NEAR(reaction[1], reaction[0], 1e-9 * reaction[0]);
+  EXPECT_NEAR(fixed[1], fixed[0], 1e-9 * std::fabs(fixed[0]));
+}
+
 // A set with no spring of the family in it is refused, naming both
 TEST_F(Regions, ActiveFiberLawRefusesASetWithNoSpringOfItsFamily) {
   auto r = run(R"(<SelectRegion name="top_end" of="fiber" where="z == zmax"/>)",
                R"(<ActiveFiberLaw family="fiber" set="top_end"/>)", "nospring");
   EXPECT_EQ(r.record().status, "failed");
-  EXPECT_NE(r.record().message.find("no spring of family 'fiber' has both ends in set 'top_end' (1 elements)"),
+  EXPECT_NE(r.record().message.find("no spring of family 'fiber' has both ends in set 'top_end' (1 element)"),
             std::string::npos)
       << r.record().message;
 }

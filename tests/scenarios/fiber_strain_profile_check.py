@@ -27,6 +27,9 @@ independent reading of the same snapshot.
    printed).
 3. A family whose springs do not join two elements of one fiber is refused
    with exit 2, as is an unknown one, each message naming the family.
+4. Two ActiveFiberLaws on the family with two lc_ratios (fiber types): the
+   script refuses to choose (exit 2, naming both and --lc-ratio), and runs
+   with --lc-ratio.
 
   fiber_strain_profile_check.py --myodem BUILD/bin/myodem --source SRC --work DIR
 """
@@ -192,6 +195,25 @@ def main():
                            capture_output=True, text=True)
         check(r.returncode == 2, f"family {family}: exit {r.returncode}, expected 2")
         check(message in r.stderr and family in r.stderr, f"family {family}: message: {r.stderr}")
+    # 4. two ActiveFiberLaws on the family with two lc_ratios (fiber types):
+    # the script cannot choose, and asks for --lc-ratio (which it then uses)
+    types = os.path.join(args.work, "pennate_types")
+    shutil.copytree(pennate, types)
+    xml_path = os.path.join(types, "experiment.xml")
+    with open(xml_path) as f:
+        text = f.read()
+    law = re.search(r"<ActiveFiberLaw [^>]*/>", text)
+    check(law is not None, "pennate: experiment.xml has no ActiveFiberLaw")
+    second = re.sub(r'lc_ratio="[^"]*"', 'lc_ratio="0.4"', law.group(0))
+    with open(xml_path, "w") as f:
+        f.write(text[:law.end()] + "\n  " + second + text[law.end():])
+    r = subprocess.run([sys.executable, script, types, "--out", os.path.join(args.work, "types_out")],
+                       capture_output=True, text=True)
+    check(r.returncode == 2 and "0.4, 0.56" in r.stderr and "--lc-ratio" in r.stderr,
+          f"two lc_ratios: exit {r.returncode}, {r.stderr}")
+    r = subprocess.run([sys.executable, script, types, "--lc-ratio", "0.56", "--out",
+                        os.path.join(args.work, "types_out2")], capture_output=True, text=True)
+    check(r.returncode == 0, f"two lc_ratios with --lc-ratio: exit {r.returncode}, {r.stderr}")
     print("fiber_strain_profile: OK")
 
 

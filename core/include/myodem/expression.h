@@ -25,6 +25,7 @@ class Expression {
   // syntax error, a name that is not a variable, or an empty text.
   Expression(const std::string& text, const std::vector<std::string>& variables);
   ~Expression();
+  // A moved-from Expression may only be destroyed or assigned to.
   Expression(Expression&&) noexcept;
   Expression& operator=(Expression&&) noexcept;
   Expression(const Expression&) = delete;
