@@ -1189,13 +1189,16 @@ std::unique_ptr<Experiment> load_experiment(const fs::path& file,
                      (key.rfind("state-", 0) == 0 && std::filesystem::path(key).extension() == ".bin")))
         reader.fail(d.line, d.element, "", "writes '" + d.name + "', myodem's own file in the run folder; choose another name");
       const auto [at, fresh] = first.emplace(std::make_pair(d.kind, key), &d);
-      if (!fresh)
-        reader.fail(d.line, d.element, "",
-                    (output ? "writes '" : d.kind == "set" ? "makes set '" : "publishes quantity '") + d.name +
-                        "', which <" + at->second->element + "> at line " + std::to_string(at->second->line) +
-                        (output ? " writes already; give each output its own name"
-                         : d.kind == "set" ? " makes already; give each set its own name"
-                                           : " publishes already (two instances of one plugin on the same thing?)"));
+      if (fresh) continue;
+      // what the element does with the name, and what to do about a second
+      const bool set = d.kind == "set";
+      const std::string does = output ? "writes '" : set ? "makes set '" : "publishes quantity '";
+      const std::string again = output ? " writes already; give each output its own name"
+                                : set  ? " makes already; give each set its own name"
+                                       : " publishes already (two instances of one plugin on the same thing?)";
+      reader.fail(d.line, d.element, "",
+                  does + d.name + "', which <" + at->second->element + "> at line " +
+                      std::to_string(at->second->line) + again);
     }
   }
 

@@ -119,7 +119,6 @@ void check_expression(const std::string& text, const std::vector<std::string>& n
 
 struct Expression::Impl {
   std::string text;
-  std::vector<std::string> names;
   // muparser keeps pointers to these: the Impl is never copied or moved
   std::vector<double> values;
   mu::Parser parser;
@@ -129,7 +128,6 @@ Expression::Expression(const std::string& text, const std::vector<std::string>& 
     : impl_(std::make_unique<Impl>()) {
   Impl& e = *impl_;
   e.text = text;
-  e.names = variables;
   e.values.assign(variables.size(), 0.0);
   std::string listed;
   for (const std::string& n : variables) listed += (listed.empty() ? "" : ", ") + n;

@@ -103,8 +103,7 @@ class ActiveFiberLaw final : public myodem::Plugin {
       record_->second = family.second;
       record_->rest_length = family.rest_length;
     } else {
-      std::vector<char> in(model.element_count(), 0);
-      for (Index e : model.set(config_.set)) in[e] = 1;
+      const std::vector<std::uint8_t> in = myodem::set_mask(model, config_.set);
       for (std::size_t b = 0; b < family.size(); ++b) {
         if (!in[family.first[b]] || !in[family.second[b]]) continue;
         record_->first.push_back(family.first[b]);

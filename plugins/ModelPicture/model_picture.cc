@@ -479,27 +479,25 @@ class ModelPicture final : public myodem::Plugin {
       if (config_.bonds)
         gp += ", \\\n      keyentry with lines lw 1 lc rgb '#8c8c8c' title " +
               quote("bonds (" + std::to_string(bonds_drawn) + ")");
-      for (std::size_t m = 0; m < per_material.size(); ++m) {
-        if (per_material[m] == 0) continue;
-        const std::string name = m < materials.size() ? materials[m].name : "?";
+      // a point in the key: pt 7 filled, pt 6 open
+      auto key_point = [&gp](int point_type, unsigned rgb, const std::string& title) {
         char colour[16];
-        std::snprintf(colour, sizeof colour, "#%06x", kColours[m % kColourCount]);
-        gp += ", \\\n      keyentry with points pt 7 ps 2 lc rgb '" + std::string(colour) + "' title " +
-              quote(name + " (" + std::to_string(per_material[m]) + ")");
-      }
-      for (std::size_t k = 0; k < per_highlight.size(); ++k) {
-        if (per_highlight[k] == 0) continue;
-        char colour[16];
-        std::snprintf(colour, sizeof colour, "#%06x", kHighlightColours[k % kHighlightCount]);
-        gp += ", \\\n      keyentry with points pt 7 ps 2 lc rgb '" + std::string(colour) + "' title " +
-              quote("set " + config_.highlight[k] + " (" + std::to_string(per_highlight[k]) + ")");
-      }
-      for (std::size_t m = 0; m < hidden_per_material.size(); ++m) {
-        if (hidden_per_material[m] == 0) continue;
-        const std::string name = m < materials.size() ? materials[m].name : "?";
-        gp += ", \\\n      keyentry with points pt 6 ps 2 lc rgb '#b0b0b0' title " +
-              quote(name + " (" + std::to_string(hidden_per_material[m]) + ", not drawn)");
-      }
+        std::snprintf(colour, sizeof colour, "#%06x", rgb);
+        gp += ", \\\n      keyentry with points pt " + std::to_string(point_type) + " ps 2 lc rgb '" +
+              std::string(colour) + "' title " + quote(title);
+      };
+      auto material_name = [&materials](std::size_t m) { return m < materials.size() ? materials[m].name : "?"; };
+      for (std::size_t m = 0; m < per_material.size(); ++m)
+        if (per_material[m] > 0)
+          key_point(7, kColours[m % kColourCount], material_name(m) + " (" + std::to_string(per_material[m]) + ")");
+      for (std::size_t k = 0; k < per_highlight.size(); ++k)
+        if (per_highlight[k] > 0)
+          key_point(7, kHighlightColours[k % kHighlightCount],
+                    "set " + config_.highlight[k] + " (" + std::to_string(per_highlight[k]) + ")");
+      for (std::size_t m = 0; m < hidden_per_material.size(); ++m)
+        if (hidden_per_material[m] > 0)
+          key_point(6, 0xb0b0b0,
+                    material_name(m) + " (" + std::to_string(hidden_per_material[m]) + ", not drawn)");
       gp += "\n";
       std::fputs(gp.c_str(), f.get());
       close_checked(f, script);

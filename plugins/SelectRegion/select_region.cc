@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -24,6 +25,21 @@ std::string mm(double metres) {
   return text;
 }
 
+// the extent of points added one by one: xmin, xmax, ymin, ymax, zmin, zmax
+struct Extent {
+  std::array<double, 6> b = {INFINITY, -INFINITY, INFINITY, -INFINITY, INFINITY, -INFINITY};
+  void add(const double p[3]) {
+    for (int a = 0; a < 3; ++a) {
+      b[2 * a] = std::min(b[2 * a], p[a]);
+      b[2 * a + 1] = std::max(b[2 * a + 1], p[a]);
+    }
+  }
+  std::string text() const {
+    return "x " + mm(b[0]) + ".." + mm(b[1]) + ", y " + mm(b[2]) + ".." + mm(b[3]) + ", z " + mm(b[4]) + ".." +
+           mm(b[5]) + " mm";
+  }
+};
+
 class SelectRegion final : public myodem::Plugin {
  public:
   explicit SelectRegion(const myodem::Params& p)
@@ -41,32 +57,25 @@ class SelectRegion final : public myodem::Plugin {
     myodem::Model& model = ctx.model;
     const myodem::State& s = model.state();
     const std::size_t n = model.element_count();
-    // the candidates: the set `of`, or every element
-    std::vector<char> candidate(n, every_element() ? 1 : 0);
-    if (!every_element()) {
-      if (!model.has_set(of_))
-        throw myodem::Error("SelectRegion '" + name_ + "': set '" + of_ + "' (of) is not defined" +
-                            myodem::did_you_mean(of_, model.set_names()));
-      for (Index e : model.set(of_)) candidate[e] = 1;
-    }
+    // the candidates: the set `of` (checked when the file was read), or
+    // every element
+    const std::vector<std::uint8_t> candidate =
+        every_element() ? std::vector<std::uint8_t>(n, 1) : myodem::set_mask(model, of_);
     // the candidates' extent, for the expression's xmin ... zmax
-    std::array<double, 6> box = {INFINITY, -INFINITY, INFINITY, -INFINITY, INFINITY, -INFINITY};
+    Extent box;
     std::size_t candidates = 0;
     for (std::size_t e = 0; e < n; ++e) {
       if (!candidate[e]) continue;
       ++candidates;
       const double p[3] = {s.px[e], s.py[e], s.pz[e]};
-      for (int a = 0; a < 3; ++a) {
-        box[2 * a] = std::min(box[2 * a], p[a]);
-        box[2 * a + 1] = std::max(box[2 * a + 1], p[a]);
-      }
+      box.add(p);
     }
     if (candidates == 0)
       throw myodem::Error("SelectRegion '" + name_ + "': " +
                           (every_element() ? std::string("the model has no elements yet (write it after a builder)")
                                        : "set '" + of_ + "' (of) is empty"));
     auto inside = [&](double x, double y, double z) {
-      const double v[9] = {x, y, z, box[0], box[1], box[2], box[3], box[4], box[5]};
+      const double v[9] = {x, y, z, box.b[0], box.b[1], box.b[2], box.b[3], box.b[4], box.b[5]};
       const double value = where_(v);
       if (!std::isfinite(value))
         throw myodem::Error("SelectRegion '" + name_ + "': where='" + where_.text() + "' is not finite at (" +
@@ -78,7 +87,7 @@ class SelectRegion final : public myodem::Plugin {
     // select="fibers": the fibers tried, and their centres' extent (for the
     // message of an empty region)
     std::size_t fibers_tried = 0;
-    std::array<double, 6> centres = {INFINITY, -INFINITY, INFINITY, -INFINITY, INFINITY, -INFINITY};
+    Extent centres;
     if (!whole_fibers_) {
       for (std::size_t e = 0; e < n; ++e)
         if (candidate[e] && inside(s.px[e], s.py[e], s.pz[e])) selected.push_back(static_cast<Index>(e));
@@ -87,7 +96,7 @@ class SelectRegion final : public myodem::Plugin {
       if (fibers.empty())
         throw myodem::Error("SelectRegion '" + name_ +
                             "': select=\"fibers\" but the model has no fibers (a builder defines them)");
-      std::vector<char> in(n, 0);
+      std::vector<std::uint8_t> in(n, 0);
       for (const auto& fiber : fibers) {
         if (fiber.empty()) continue;
         // the fiber's centre: the mean position of its elements
@@ -98,11 +107,8 @@ class SelectRegion final : public myodem::Plugin {
           c[2] += s.pz[e];
         }
         const double inv = 1.0 / static_cast<double>(fiber.size());
-        for (int a = 0; a < 3; ++a) {
-          c[a] *= inv;
-          centres[2 * a] = std::min(centres[2 * a], c[a]);
-          centres[2 * a + 1] = std::max(centres[2 * a + 1], c[a]);
-        }
+        for (double& coordinate : c) coordinate *= inv;
+        centres.add(c);
         ++fibers_tried;
         if (!inside(c[0], c[1], c[2])) continue;
         for (Index e : fiber)
@@ -112,18 +118,14 @@ class SelectRegion final : public myodem::Plugin {
         if (in[e]) selected.push_back(static_cast<Index>(e));
     }
     if (selected.empty()) {
-      auto extent = [](const std::array<double, 6>& b) {
-        return "x " + mm(b[0]) + ".." + mm(b[1]) + ", y " + mm(b[2]) + ".." + mm(b[3]) + ", z " + mm(b[4]) + ".." +
-               mm(b[5]) + " mm";
-      };
       const std::string from = every_element() ? std::string("every element") : "set '" + of_ + "'";
       throw myodem::Error(
           "SelectRegion '" + name_ + "': where='" + where_.text() + "' selects " +
-          (whole_fibers_ ? "no fiber of the " + std::to_string(fibers_tried) + " (their centres: " + extent(centres) +
+          (whole_fibers_ ? "no fiber of the " + std::to_string(fibers_tried) + " (their centres: " + centres.text() +
                                "; the " + std::to_string(candidates) + " candidate elements of " + from + ": " +
-                               extent(box) + ")"
+                               box.text() + ")"
                          : "no element of the " + std::to_string(candidates) + " candidates (" + from + ", " +
-                               extent(box) + ")"));
+                               box.text() + ")"));
     }
     model.define_set(name_, std::move(selected));
   }

@@ -134,6 +134,14 @@ class Model {
   std::vector<std::function<double()>> elastic_terms_;
 };
 
+// 1 for each element of the set `name`, 0 for the others (element_count()
+// entries): for "both ends in the set" tests over bonds or elements.
+inline std::vector<std::uint8_t> set_mask(const Model& model, const std::string& name) {
+  std::vector<std::uint8_t> mask(model.element_count(), 0);
+  for (Index e : model.set(name)) mask[e] = 1;
+  return mask;
+}
+
 // Defines the sets `bottom` and `top`: the first and the last element of
 // each fiber from fibers()[from] on (.front(), .back()), in fiber order. A
 // builder calls it after its add_fiber calls, with `from` the fiber count
